@@ -1,0 +1,77 @@
+"""Command line: a thin layer over the library (one module per command).
+
+Every command module has ``add_parser(subparsers)`` and ``run(args) -> int`` and imports its
+heavy dependencies inside ``run`` so that ``pickseg --help`` stays instant.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import PicksegError
+
+# (module, help) in the order --help lists them
+COMMANDS = [
+    ("demo", "offline end-to-end run on the paper-shaped synthetic dataset"),
+    ("synth", "write a synthetic dataset (train/ and test/ with labels)"),
+    ("segment", "segment recordings into primitives"),
+    ("evaluate", "segment a dataset's test recordings and score them"),
+    ("preprocess", "write the velocity table the paper feeds its GPT"),
+    ("plot", "plot the normalised velocity channels, with segments"),
+    ("fit", "learn an examples model from labelled recordings"),
+    ("feedback", "store, list and remove corrections"),
+    ("llm", "inspect the log of language-model calls"),
+    ("serve", "start the review-and-correct web page"),
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, as for bad input
+        self.print_usage(sys.stderr)
+        print(f"pickseg: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="pickseg",
+        description=(
+            "Classify and segment fruit-picking demonstrations (end-effector poses from a UR arm) "
+            "into the primitive actions pull, slide, swing, tilt and twist."
+        ),
+        epilog="Run 'pickseg COMMAND --help' for each command. Start with 'pickseg demo'.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    from .. import __version__
+
+    parser.add_argument("--version", action="version", version=f"pickseg {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, help_text in COMMANDS:
+        mod = importlib.import_module(f".{name}", __name__)
+        p = mod.add_parser(sub, name, help_text)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except PicksegError as exc:
+        print(f"pickseg: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pickseg: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,22 @@
+"""The one error type users see.
+
+Every refusal of bad input raises :class:`PicksegError` naming the file; the command line turns
+it into ``pickseg: error: FILE: what is wrong`` and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class PicksegError(Exception):
+    """Bad input or bad usage, with the file it concerns (when there is one)."""
+
+    def __init__(self, path: str | Path | None, message: str) -> None:
+        self.path = None if path is None else str(path)
+        self.message = message
+        super().__init__(f"{self.path}: {message}" if self.path else message)
+
+
+class PicksegWarning(UserWarning):
+    """A harmless defect that pickseg repaired (the CLI prints it as one line)."""
