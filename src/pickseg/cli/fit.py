@@ -1,11 +1,48 @@
-"""Placeholder for 'pickseg fit' until its module lands (replace this whole file)."""
+"""pickseg fit: learn an examples model once, reuse it with --model."""
 
-from ..errors import PicksegError
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .common import add_input_args
+
+EPILOG = """\
+examples:
+  pickseg fit my_dataset/ -o model.json          # train/ and test/ recordings with sidecars
+  pickseg fit my_dataset/ -o model.json --use-feedback
+  pickseg segment new.mat --model model.json
+
+The model is JSON (class statistics and parameters): loading it cannot run code.
+"""
 
 
 def add_parser(sub, name, help_text):
-    return sub.add_parser(name, help=help_text, description=help_text)
+    p = sub.add_parser(name, help=help_text, description=(
+        "Fit the examples method on labelled recordings (NAME.mat with NAME.labels.json) and save the "
+        "model. Five demonstrations per primitive are enough; labelled complex sequences and stored "
+        "corrections help further."), epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("examples", metavar="EXAMPLES", help="folder or dataset of labelled recordings")
+    p.add_argument("-o", "--output", required=True, metavar="MODEL.json", help="where to write the model")
+    p.add_argument("--use-feedback", nargs="?", const="", default=None, metavar="STORE",
+                   help="also learn from the corrections in a feedback store (default store when no path)")
+    p.add_argument("--seed", type=int, default=0, help="augmentation seed (default 0)")
+    add_input_args(p)
+    return p
 
 
-def run(args):
-    raise PicksegError(None, "'fit' is not built yet")
+def run(args: argparse.Namespace) -> int:
+    from ..segmenters.examples import ExamplesSegmenter
+    from ..segmenters.training import load_examples
+
+    feedback = args.use_feedback
+    if feedback is not None:
+        from ..feedback.store import default_store_path
+
+        feedback = feedback or str(default_store_path())
+    examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame, input=args.input)
+    seg = ExamplesSegmenter(seed=args.seed, feedback_path=feedback).fit(examples)
+    seg.save(args.output)
+    print(f"pickseg: fitted on {seg.n_examples_} recording(s), {seg.n_frames_} frames; wrote {args.output}",
+          file=sys.stderr)
+    return 0

@@ -1,11 +1,215 @@
-"""Placeholder for 'pickseg segment' until its module lands (replace this whole file)."""
+"""pickseg segment: recordings in, segmentations out (CONTRACTS §3)."""
 
-from ..errors import PicksegError
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .common import add_input_args, warn
+
+EPILOG = """\
+examples:
+  pickseg segment demo.mat                          # default method, paper's text form
+  pickseg segment demo.mat --format json
+  pickseg segment runs/*.mat --out seg/ --jobs 2    # batch: one JSON per recording, resumable
+  pickseg segment demo.mat --method guided --instruction "twist it and then pull it"
+  pickseg segment demo.mat --method examples --examples my_dataset/
+  pickseg segment demo.mat --method llm --approach C --llm local
+  pickseg segment base_frame.mat --frame initial    # poses logged in the robot base frame
+
+methods:
+  examples  (default) per-frame classifier learned from labelled recordings, fused with Table I;
+            without --examples it learns from pickseg's built-in synthetic demonstrations
+  rules     Table I as an analytic method; needs no examples
+  guided    aligns the recording to the primitives a sentence names (--instruction)
+  llm       the paper's GPT approaches A, B, C and feedback on a language model (--llm)
+"""
 
 
 def add_parser(sub, name, help_text):
-    return sub.add_parser(name, help=help_text, description=help_text)
+    p = sub.add_parser(name, help=help_text, description=(
+        "Segment each recording into primitive actions (pull, slide, swing, tilt, twist). Prints "
+        "the paper's form 'twist (Index 0–62), pull (Index 63–170)' or the JSON of CONTRACTS §3; "
+        "with --out, writes DIR/NAME.json per recording (atomically; existing outputs are kept "
+        "unless --force, so an interrupted batch resumes)."),
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("recordings", nargs="+", metavar="RECORDING",
+                   help=".mat/.csv/.npz recordings or velocity tables (a folder means every recording in it)")
+    p.add_argument("--method", default=None, help="examples (default), rules, guided or llm")
+    p.add_argument("--examples", metavar="DIR", help="labelled recordings to learn from (a dataset's train/ "
+                   "and test/, or a folder of NAME.mat + NAME.labels.json)")
+    p.add_argument("--model", metavar="FILE", help="an examples model written by 'pickseg fit' (instead of --examples)")
+    p.add_argument("--use-feedback", nargs="?", const="", default=None, metavar="STORE",
+                   help="also learn from the corrections in a feedback store (default store when no path)")
+    p.add_argument("--instruction", metavar="TEXT", help="guided method: the sentence, e.g. 'twist it then pull it'")
+    p.add_argument("--parse-with-llm", action="store_true",
+                   help="guided method: let the --llm model read the sentence (the built-in parser is the fallback)")
+    p.add_argument("--format", choices=["text", "json"], default="text", help="output form (default text)")
+    p.add_argument("--out", metavar="DIR", help="write DIR/NAME.json per recording instead of printing")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="recordings segmented in parallel (default 1)")
+    p.add_argument("--force", action="store_true", help="recompute outputs that already exist in --out")
+    p.add_argument("--seed", type=int, default=0, help="seed of the learned methods' augmentation (default 0)")
+    add_input_args(p)
+    try:
+        from ..segmenters.llm.cli_options import add_llm_args
+
+        add_llm_args(p)
+    except ImportError:  # pragma: no cover - the llm package is part of pickseg
+        pass
+    return p
 
 
-def run(args):
-    raise PicksegError(None, "'segment' is not built yet")
+def build_segmenter(args: argparse.Namespace):
+    """The fitted segmenter the options describe (shared by segment and the web page)."""
+    from ..errors import PicksegError
+    from ..segmenters import DEFAULT_METHOD, get_segmenter
+    from ..segmenters.training import load_examples
+
+    method = args.method or DEFAULT_METHOD
+    params: dict = {}
+    feedback = getattr(args, "use_feedback", None)
+    if feedback is not None:
+        from ..feedback.store import default_store_path
+
+        feedback = feedback or str(default_store_path())
+    if method == "examples":
+        params = {"seed": args.seed, "feedback_path": feedback}
+    elif method == "guided":
+        params = {"instruction": args.instruction,
+                  "llm": args.llm if args.parse_with_llm else None,
+                  "base_url": getattr(args, "llm_base_url", None),
+                  "examples_params": {"seed": args.seed, "feedback_path": feedback}}
+    elif method == "llm":
+        from ..segmenters.llm.cli_options import llm_params_from_args
+
+        params = llm_params_from_args(args)
+    elif method != "rules":
+        get_segmenter(method)  # raises the list of choices
+    if args.model:
+        if method not in ("examples", "guided"):
+            raise PicksegError(args.model, f"--model holds an examples model; it does not apply to --method {method}")
+        from ..segmenters.examples import ExamplesSegmenter
+
+        base = ExamplesSegmenter.load(args.model)
+        if method == "examples":
+            return base
+        seg = get_segmenter("guided", **params)
+        seg.base_, seg.sequence_ = base, seg._resolve_sequence()
+        return seg
+    try:
+        seg = get_segmenter(method, **params)
+    except ValueError as exc:
+        raise PicksegError(None, str(exc)) from None
+    examples = []
+    if args.examples:
+        examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+    elif method == "llm" and getattr(args, "approach", "A") not in ("A",):
+        from ..segmenters.default_examples import default_examples
+
+        examples = default_examples()
+    return seg.fit(examples)
+
+
+def _expand(paths: list[str]) -> list[Path]:
+    from ..io import find_recordings
+
+    out: list[Path] = []
+    for p in map(Path, paths):
+        out += find_recordings(p) if p.is_dir() else [p]
+    return out
+
+
+# worker state for --jobs (set once per process by the pool initialiser)
+_WORKER: dict = {}
+
+
+def _init_worker(segmenter, args) -> None:
+    _WORKER["seg"], _WORKER["args"] = segmenter, args
+
+
+def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
+    """Segment one file; errors come back as text so one bad file cannot stop a batch."""
+    from ..errors import PicksegError
+    from ..io import load_motion
+
+    args = _WORKER["args"]
+    try:
+        motion = load_motion(path, input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+        result = _WORKER["seg"].predict(motion)
+        result.recording = path.name
+        notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(result.notes)
+        return path, result.to_dict(), None, notes
+    except PicksegError as exc:
+        return path, None, str(exc) if exc.path else f"{path}: {exc}", []
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import PicksegError
+    from ..io import atomic_write_text
+
+    paths = _expand(args.recordings)
+    if not paths:
+        raise PicksegError(args.recordings[0], "no recordings found")
+    if args.jobs < 1:
+        raise PicksegError(None, "--jobs must be at least 1")
+    out_dir = Path(args.out) if args.out else None
+    if out_dir is not None:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise PicksegError(out_dir, "--out must be a directory")
+        out_dir.mkdir(parents=True, exist_ok=True)
+    todo, skipped = [], 0
+    for p in paths:
+        if out_dir is not None and not args.force and (out_dir / f"{p.stem}.json").exists():
+            skipped += 1
+        else:
+            todo.append(p)
+    segmenter = build_segmenter(args) if todo else None
+    failures: list[str] = []
+    written = 0
+    for path, doc, error, notes in _map(segmenter, args, todo):
+        if error:
+            failures.append(error)
+            print(f"pickseg: error: {error}", file=sys.stderr)
+            continue
+        for note in notes:
+            warn(f"{path}: {note}")
+        if out_dir is not None:
+            atomic_write_text(out_dir / f"{path.stem}.json", json.dumps(doc, indent=1) + "\n")
+            written += 1
+        elif args.format == "json":
+            print(json.dumps(doc))
+        else:
+            from ..types import Segment, Segmentation
+
+            seg = Segmentation([Segment(s["label"], s["start"], s["end"]) for s in doc["segments"]],
+                               doc["n_samples"], doc["rate_hz"])
+            print(f"{path.name}: {seg.to_text()}" if len(paths) > 1 else seg.to_text())
+    if out_dir is not None or len(paths) > 1:
+        print(f"pickseg: {len(paths)} recording(s): {written if out_dir else len(todo) - len(failures)} segmented, "
+              f"{skipped} already done, {len(failures)} failed", file=sys.stderr)
+    return 2 if failures else 0
+
+
+def _map(segmenter, args, paths: list[Path]):
+    """Results in input order, serially or over a process pool, with a progress bar for batches."""
+    if not paths:
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(paths), unit="rec", desc="segment", file=sys.stderr,
+               disable=len(paths) < 2 or not sys.stderr.isatty())
+    if args.jobs == 1 or len(paths) == 1:
+        _init_worker(segmenter, args)
+        for p in paths:
+            yield _segment_one(p)
+            bar.update()
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=args.jobs, initializer=_init_worker, initargs=(segmenter, args)) as pool:
+            for res in pool.map(_segment_one, paths):
+                yield res
+                bar.update()
+    bar.close()

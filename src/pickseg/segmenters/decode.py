@@ -1,0 +1,140 @@
+"""Decoders that turn per-frame class scores into contiguous segments.
+
+Both are Viterbi searches over an explicit-duration chain (each segment expanded into ``min_len``
+states, the last of which repeats), so a segment shorter than the shortest plausible primitive is
+impossible rather than patched away afterwards:
+
+- :func:`decode_free` lets any class follow any other, at a switching cost;
+- :func:`decode_sequence` forces a given order of primitives (an instructed sequence).
+
+Cost is O(M·K·min_len) time and O(M·K) memory for M frames and K classes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+NEG = -1e18
+
+
+def _chain_len(m: int, n_segments: int, min_len: int) -> int:
+    return int(max(1, min(min_len, m // max(n_segments, 1))))
+
+
+def decode_free(
+    loglik: np.ndarray, min_len: int, switch_penalty: float, log_prior: np.ndarray | None = None
+) -> np.ndarray:
+    """Best class per frame, in runs of at least ``min_len`` frames.
+
+    ``loglik`` is (M, K); returns (M,) class indices. ``switch_penalty`` is paid per change
+    of class, which is what keeps noisy frames from fragmenting a primitive.
+    """
+    loglik = np.asarray(loglik, float)
+    m, k = loglik.shape
+    if m == 0:
+        return np.zeros(0, dtype=np.int64)
+    d = _chain_len(m, 1, min_len)
+    prior = np.zeros(k) if log_prior is None else np.asarray(log_prior, float)
+    score = np.full((k, d), NEG)
+    score[:, 0] = loglik[0] + prior
+    enter_from = np.zeros((m, k), dtype=np.int64)  # previous class when a segment starts at t
+    stayed = np.zeros((m, k), dtype=bool)  # in the last chain state: came from itself?
+    cls = np.arange(k)
+    for t in range(1, m):
+        done = score[:, d - 1]
+        order = np.argsort(-done, kind="stable")
+        best, second = order[0], (order[1] if k > 1 else order[0])
+        prev = np.where(cls == best, second, best)
+        enter = done[prev] - switch_penalty + prior
+        new = np.empty((k, d))
+        if d == 1:
+            stay = score[:, 0]
+            take = stay >= enter
+            new[:, 0] = np.where(take, stay, enter)
+            stayed[t] = take
+        else:
+            new[:, 0] = enter
+            new[:, 1 : d - 1] = score[:, 0 : d - 2]
+            stay, adv = score[:, d - 1], score[:, d - 2]
+            take = stay >= adv
+            new[:, d - 1] = np.where(take, stay, adv)
+            stayed[t] = take
+        enter_from[t] = prev
+        score = new + loglik[t][:, None]
+    return _backtrack(score, enter_from, stayed, d, np.arange(k), free=True)
+
+
+def decode_sequence(loglik: np.ndarray, sequence: list[int], min_len: int) -> tuple[np.ndarray, float]:
+    """Align the frames to a fixed order of classes (each entry used once, in order).
+
+    Returns the per-frame *position in the sequence* (so two identical neighbours stay apart)
+    and the total log-likelihood of the alignment.
+    """
+    loglik = np.asarray(loglik, float)
+    m = loglik.shape[0]
+    n = len(sequence)
+    if n == 0:
+        raise ValueError("empty sequence")
+    if m < n:
+        raise ValueError(f"{m} frames cannot hold {n} segments")
+    d = _chain_len(m, n, min_len)
+    seq = np.asarray(sequence, dtype=np.int64)
+    ll = loglik[:, seq]  # (M, n): score of segment s's class at each frame
+    score = np.full((n, d), NEG)
+    score[0, 0] = ll[0, 0]
+    enter_from = np.zeros((m, n), dtype=np.int64)
+    stayed = np.zeros((m, n), dtype=bool)
+    for t in range(1, m):
+        new = np.full((n, d), NEG)
+        new[1:, 0] = score[:-1, d - 1]
+        if d == 1:
+            stay = score[:, 0]
+            take = stay >= np.r_[NEG, score[:-1, 0]]
+            new[:, 0] = np.where(take, stay, new[:, 0])
+            stayed[t] = take
+        else:
+            new[:, 1 : d - 1] = score[:, 0 : d - 2]
+            stay, adv = score[:, d - 1], score[:, d - 2]
+            take = stay >= adv
+            new[:, d - 1] = np.where(take, stay, adv)
+            stayed[t] = take
+        enter_from[t] = np.arange(n) - 1
+        score = new + ll[t][None, :].T
+    total = float(score[n - 1, d - 1])
+    positions = _backtrack(score, enter_from, stayed, d, np.arange(n), free=False)
+    return positions, total
+
+
+def _backtrack(score, enter_from, stayed, d, classes, free: bool) -> np.ndarray:
+    """Walk the stored decisions back from the best final state (always a completed chain)."""
+    m = enter_from.shape[0]
+    out = np.empty(m, dtype=np.int64)
+    s = int(np.argmax(score[:, d - 1])) if free else score.shape[0] - 1
+    j = d - 1
+    for t in range(m - 1, -1, -1):
+        out[t] = classes[s]
+        if t == 0:
+            break
+        if d == 1:
+            if not stayed[t, s]:
+                s = int(enter_from[t, s])
+        elif j == 0:
+            s = int(enter_from[t, s])
+            j = d - 1
+        elif j == d - 1:
+            if not stayed[t, s]:
+                j = d - 2
+        else:
+            j -= 1
+    return out
+
+
+def runs(labels: np.ndarray) -> list[tuple[int, int, int]]:
+    """(class, start, end inclusive) for each run of equal labels."""
+    labels = np.asarray(labels)
+    if labels.size == 0:
+        return []
+    change = np.flatnonzero(np.diff(labels)) + 1
+    starts = np.r_[0, change]
+    ends = np.r_[change - 1, len(labels) - 1]
+    return [(int(labels[a]), int(a), int(b)) for a, b in zip(starts, ends)]

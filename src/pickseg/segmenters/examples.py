@@ -1,0 +1,226 @@
+"""Learning from labelled recordings: a per-frame Gaussian classifier fused with Table I.
+
+Five examples per primitive are few, so the learned part is deliberately simple (one regularised
+Gaussian per primitive over the kinematic features of :mod:`.features`) and is multiplied with the
+rules' posterior, which carries the physics the examples may not cover. The training frames are
+augmented with small rotations of the frame (a fruit frame is never known to better than 10–15°)
+and with speed changes (the same primitive done faster or slower), then the same duration-aware
+decoder as the rules turns the posterior into segments. Models save to JSON: nothing executable.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import PicksegError
+from ..types import LABELS, Motion, Segmentation
+from .base import Example, Segmenter
+from .features import FeatureConfig, frame_features
+from .rules import decode_posterior, rules_posterior
+
+MODEL_FORMAT = "pickseg-examples-model/1"
+
+
+def _random_rotations(rng: np.random.Generator, n: int, max_deg: float) -> np.ndarray:
+    """n rotation matrices about random axes by angles uniform in [0, max_deg]."""
+    from ..preprocess.quaternion import from_axis_angle, to_matrix
+
+    axes = rng.normal(size=(n, 3))
+    angles = np.deg2rad(rng.uniform(0, max_deg, n))
+    return to_matrix(from_axis_angle(axes, angles))
+
+
+class ExamplesSegmenter(Segmenter):
+    """Segment by comparing each frame with labelled example frames.
+
+    Parameters
+    ----------
+    learned_weight: share of the learned posterior in the fused posterior (the rest is Table I).
+    augment: rotated and re-timed copies made of each example.
+    max_misalignment_deg: largest frame rotation used in augmentation.
+    speed_range: factors by which example speeds are scaled in augmentation.
+    shrinkage: ridge added to each class covariance (the features are O(1)).
+    min_activity: frames moving less than this (relative to the recording's peak) are not
+        learned from: a rest says nothing about which primitive it belongs to.
+    feedback_path: a feedback store whose corrections are added to the examples at ``fit``.
+    seed: for the augmentation (the same seed gives the same model).
+    Remaining parameters are those of :class:`~pickseg.segmenters.rules.RulesSegmenter`.
+    """
+
+    name = "examples"
+
+    def __init__(
+        self,
+        learned_weight: float = 0.6,
+        augment: int = 6,
+        max_misalignment_deg: float = 15.0,
+        speed_range: tuple[float, float] = (0.5, 2.0),
+        shrinkage: float = 0.02,
+        min_activity: float = 0.2,
+        feedback_path: str | Path | None = None,
+        seed: int = 0,
+        min_duration_s: float = 0.3,
+        switch_penalty: float = 4.0,
+        rot_threshold: float = 0.2,
+        lever_m: float = 0.1,
+        gain: float = 3.0,
+        onset_threshold: float = 0.04,
+        split_gap_s: float = 0.2,
+    ) -> None:
+        self.learned_weight = learned_weight
+        self.augment = augment
+        self.max_misalignment_deg = max_misalignment_deg
+        self.speed_range = speed_range
+        self.shrinkage = shrinkage
+        self.min_activity = min_activity
+        self.feedback_path = feedback_path
+        self.seed = seed
+        self.min_duration_s = min_duration_s
+        self.switch_penalty = switch_penalty
+        self.rot_threshold = rot_threshold
+        self.lever_m = lever_m
+        self.gain = gain
+        self.onset_threshold = onset_threshold
+        self.split_gap_s = split_gap_s
+
+    # ------------------------------------------------------------------ learning
+    def _config(self) -> FeatureConfig:
+        return FeatureConfig(lever_m=self.lever_m)
+
+    def _frames(self, motion: Motion, labels: np.ndarray, rng: np.random.Generator):
+        """Feature rows and labels of one example and its augmented copies."""
+        xs, ys = [], []
+        variants = [(np.eye(3), 1.0)]
+        if self.augment > 0:
+            rots = _random_rotations(rng, self.augment, self.max_misalignment_deg)
+            lo, hi = np.log(self.speed_range[0]), np.log(self.speed_range[1])
+            speeds = np.exp(rng.uniform(lo, hi, self.augment))
+            variants += list(zip(rots, speeds))
+        for R, s in variants:
+            m = replace(motion, v=(motion.v @ R.T) * s, w=(motion.w @ R.T) * s)
+            f = frame_features(m, self._config())
+            keep = f.activity >= self.min_activity
+            xs.append(f.matrix()[keep])
+            ys.append(labels[keep])
+        return np.vstack(xs), np.concatenate(ys)
+
+    def fit(self, examples: Sequence[Example] = ()) -> "ExamplesSegmenter":
+        examples = list(examples)
+        if self.feedback_path is not None:
+            from ..feedback.store import FeedbackStore
+
+            examples += FeedbackStore(self.feedback_path).examples()
+        if not examples:
+            from .default_examples import default_examples
+
+            examples = default_examples()
+        rng = np.random.default_rng(self.seed)
+        xs, ys = [], []
+        for ex in examples:
+            x, y = self._frames(ex.motion, ex.truth.frame_labels(), rng)
+            xs.append(x)
+            ys.append(y)
+        X, y = np.vstack(xs), np.concatenate(ys)
+        k, dim = len(LABELS), X.shape[1]
+        means = np.zeros((k, dim))
+        covs = np.tile(np.eye(dim), (k, 1, 1))
+        present = np.zeros(k, dtype=bool)
+        for c in range(k):
+            xc = X[y == c]
+            if len(xc) >= 2:
+                present[c] = True
+                means[c] = xc.mean(0)
+                covs[c] = np.cov(xc, rowvar=False) + self.shrinkage * np.eye(dim)
+        self.means_, self.covs_, self.present_ = means, covs, present
+        self.n_examples_ = len(examples)
+        self.n_frames_ = int(len(y))
+        return self
+
+    # ------------------------------------------------------------------ answering
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "means_"):
+            raise PicksegError(None, "the examples method must be fitted (or given --model) before predicting")
+
+    def learned_posterior(self, motion: Motion) -> np.ndarray:
+        self._check_fitted()
+        f = frame_features(motion, self._config())
+        X = f.matrix()
+        k = len(LABELS)
+        logp = np.full((len(X), k), -1e9)
+        for c in range(k):
+            if not self.present_[c]:
+                continue
+            diff = X - self.means_[c]
+            inv = np.linalg.inv(self.covs_[c])
+            _, logdet = np.linalg.slogdet(self.covs_[c])
+            maha = np.einsum("ij,jk,ik->i", diff, inv, diff)
+            logp[:, c] = -0.5 * (maha + logdet)
+        logp -= logp.max(1, keepdims=True)
+        p = np.exp(logp)
+        return p / p.sum(1, keepdims=True)
+
+    def posterior(self, motion: Motion):
+        f = frame_features(motion, self._config())
+        pr = rules_posterior(f, self.rot_threshold)
+        pl = self.learned_posterior(motion)
+        a = self.learned_weight
+        logp = a * np.log(pl + 1e-4) + (1 - a) * np.log(pr)
+        logp -= logp.max(1, keepdims=True)
+        p = np.exp(logp)
+        return p / p.sum(1, keepdims=True), f
+
+    def predict(self, motion: Motion) -> Segmentation:
+        post, f = self.posterior(motion)
+        return decode_posterior(self, motion, post, f, self.name)
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: str | Path) -> None:
+        """Write the fitted model as JSON (parameters and class statistics only)."""
+        self._check_fitted()
+        from ..io import atomic_write_text
+
+        params = self.get_params()
+        params["feedback_path"] = None if self.feedback_path is None else str(self.feedback_path)
+        params["speed_range"] = list(self.speed_range)
+        doc = {
+            "format": MODEL_FORMAT,
+            "labels": list(LABELS),
+            "params": params,
+            "means": self.means_.tolist(),
+            "covs": self.covs_.tolist(),
+            "present": self.present_.tolist(),
+            "n_examples": self.n_examples_,
+            "n_frames": self.n_frames_,
+        }
+        atomic_write_text(Path(path), json.dumps(doc))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ExamplesSegmenter":
+        try:
+            doc = json.loads(Path(path).read_text())
+        except FileNotFoundError:
+            raise PicksegError(path, "no such file") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise PicksegError(path, f"not a pickseg model ({exc.__class__.__name__})") from None
+        if not isinstance(doc, dict) or doc.get("format") != MODEL_FORMAT:
+            raise PicksegError(path, f"not a pickseg model (expected format {MODEL_FORMAT})")
+        try:
+            params = dict(doc["params"])
+            params["speed_range"] = tuple(params.get("speed_range", (0.5, 2.0)))
+            seg = cls(**params)
+            seg.means_ = np.asarray(doc["means"], float)
+            seg.covs_ = np.asarray(doc["covs"], float)
+            seg.present_ = np.asarray(doc["present"], bool)
+            seg.n_examples_ = int(doc.get("n_examples", 0))
+            seg.n_frames_ = int(doc.get("n_frames", 0))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise PicksegError(path, f"model file is damaged ({exc})") from None
+        k = len(LABELS)
+        if seg.means_.shape[0] != k or seg.covs_.shape[:2] != (k, seg.means_.shape[1]) or doc.get("labels") != list(LABELS):
+            raise PicksegError(path, "model file has the wrong shape for the five primitives")
+        return seg

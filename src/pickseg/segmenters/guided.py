@@ -1,0 +1,128 @@
+"""The farmer's sentence as a constraint: align the recording to the instructed primitives.
+
+The sentence fixes *what* happens and in which order; the data only has to say *when*. The
+per-frame evidence of the examples method is aligned to that order by dynamic programming
+(:func:`.decode.decode_sequence`). The free decoding is computed too: when it explains the data
+far better than the instructed order, the sentence is probably wrong for this recording, and the
+result says so and carries both answers.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import PicksegError
+from ..types import LABEL_INDEX, LABELS, Motion, Segment, Segmentation
+from .base import Example, Segmenter
+from .decode import decode_free, decode_sequence, runs
+from .examples import ExamplesSegmenter
+from .instructions import parse_instruction
+from .refine import forced_split, refine_onsets, segment_confidence
+
+
+class GuidedSegmenter(Segmenter):
+    """Segment a recording into the primitives a sentence names, in its order.
+
+    Parameters
+    ----------
+    instruction: the sentence, e.g. "twist it and then pull it".
+    sequence: the primitives directly (overrides ``instruction``).
+    llm: a backend spec (``openai:MODEL``, ``local``); when given, the language model turns the
+        sentence into primitives, and the deterministic parser is the fallback.
+    base_url: server address for an OpenAI-compatible ``llm``.
+    contradiction_per_s: log-likelihood per second by which the free decoding must beat the
+        instructed one before the instruction is reported as contradicted by the data.
+    examples_params: parameters of the underlying :class:`ExamplesSegmenter`.
+    """
+
+    name = "guided"
+
+    def __init__(
+        self,
+        instruction: str | None = None,
+        sequence: Sequence[str] | None = None,
+        llm: str | None = None,
+        base_url: str | None = None,
+        contradiction_per_s: float = 1.0,
+        examples_params: dict | None = None,
+    ) -> None:
+        self.instruction = instruction
+        self.sequence = sequence
+        self.llm = llm
+        self.base_url = base_url
+        self.contradiction_per_s = contradiction_per_s
+        self.examples_params = examples_params
+
+    def fit(self, examples: Sequence[Example] = ()) -> "GuidedSegmenter":
+        self.base_ = ExamplesSegmenter(**(self.examples_params or {})).fit(examples)
+        self.sequence_ = self._resolve_sequence()
+        return self
+
+    def _resolve_sequence(self) -> list[str]:
+        if self.sequence:
+            bad = [s for s in self.sequence if s not in LABEL_INDEX]
+            if bad:
+                raise PicksegError(None, f"unknown primitive(s) {', '.join(bad)} (choose from {', '.join(LABELS)})")
+            return list(self.sequence)
+        if not self.instruction:
+            raise PicksegError(None, "the guided method needs --instruction TEXT (e.g. 'twist it and then pull it')")
+        if self.llm:
+            from .llm.instruction import sequence_from_llm
+
+            seq = sequence_from_llm(self.instruction, self.llm, base_url=self.base_url)
+            if seq:
+                return seq
+        return parse_instruction(self.instruction)
+
+    def predict(self, motion: Motion) -> Segmentation:
+        if not hasattr(self, "base_"):
+            self.fit()
+        base = self.base_
+        post, f = base.posterior(motion)
+        weight = f.activity
+        loglik = base.gain * weight[:, None] * np.log(post)
+        min_len = max(1, int(round(base.min_duration_s * motion.rate_hz)))
+        seq = [LABEL_INDEX[s] for s in self.sequence_]
+        if len(motion) < len(seq):
+            raise PicksegError(motion.path, f"{len(motion)} samples cannot hold the {len(seq)} instructed primitives")
+        positions, _ = decode_sequence(loglik, seq, min_len)
+        refined = refine_onsets(motion, positions, min_len, base.onset_threshold, classes=seq)
+        segs = _resplit_repeats(motion, [(seq[i], a, b) for i, a, b in runs(refined)], min_len)
+        states = np.asarray(seq)[positions]
+        conf = segment_confidence(post, segs, weight)
+        result = Segmentation(
+            [Segment(LABELS[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
+            n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name, recording=motion.name,
+        )
+        free = decode_free(loglik, min_len, base.switch_penalty)
+        free_ll = float(loglik[np.arange(len(free)), free].sum()) - base.switch_penalty * (len(runs(free)) - 1)
+        guided_total = float(loglik[np.arange(len(states)), states].sum()) - base.switch_penalty * (len(seq) - 1)
+        gap = free_ll - guided_total
+        self.last_gap_ = gap
+        free_labels = [LABELS[c] for c, _, _ in runs(free)]
+        duration = len(motion) / motion.rate_hz
+        if gap > self.contradiction_per_s * duration and free_labels != list(self.sequence_):
+            free_seg = base.predict(motion)
+            result.notes.append(
+                f"the data contradict the instruction: it asks for {', '.join(self.sequence_)}, but the "
+                f"recording looks like {', '.join(free_seg.labels)} (free segmentation: {free_seg.to_text()}; "
+                f"log-likelihood gap {gap:.1f})"
+            )
+            self.contradiction_ = free_seg
+        else:
+            self.contradiction_ = None
+        return result
+
+
+def _resplit_repeats(motion: Motion, segs: list[tuple[int, int, int]], min_len: int) -> list[tuple[int, int, int]]:
+    """Two instructed neighbours of one class: the evidence cannot place their boundary, the rest
+    between the two strokes can."""
+    segs = list(segs)
+    for i in range(1, len(segs)):
+        (c0, a0, _), (c1, _, b1) = segs[i - 1], segs[i]
+        if c0 == c1:
+            cut = forced_split(motion, c0, a0, b1, min_len)
+            segs[i - 1], segs[i] = (c0, a0, cut - 1), (c1, cut, b1)
+    return segs

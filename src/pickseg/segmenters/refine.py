@@ -1,0 +1,209 @@
+"""Post-decoding steps shared by the methods: onsets, repeated primitives, segment confidence.
+
+The paper's rule is that "each primitive began at the point where its characteristic movement
+pattern first emerged", so a boundary is moved to the onset of the next primitive's own channel;
+a decoder alone would put it anywhere in a rest. Two identical primitives in a row (Table II,
+seq. 13) leave one run of one class; they are told apart from a single back-and-forth primitive
+by a rest between the two strokes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..types import LABELS, Motion
+from .features import Frames
+
+# index of the class in LABELS -> function of (v, w) giving its characteristic magnitude
+_PULL, _SLIDE, _SWING, _TILT, _TWIST = (LABELS.index(n) for n in ("pull", "slide", "swing", "tilt", "twist"))
+
+
+def channel(motion: Motion, cls: int) -> np.ndarray:
+    """Magnitude of the movement that defines class ``cls`` (Table I), per frame."""
+    v, w = np.asarray(motion.v), np.asarray(motion.w)
+    if cls == _PULL:
+        return np.abs(v[:, 0])
+    if cls == _SLIDE:
+        return np.hypot(v[:, 1], v[:, 2])
+    if cls == _SWING:
+        return np.abs(w[:, 2])
+    if cls == _TILT:
+        return np.abs(w[:, 1])
+    return np.abs(w[:, 0])
+
+
+def refine_onsets(
+    motion: Motion, labels: np.ndarray, min_len: int, threshold: float = 0.04, max_shift_s: float = 1.5,
+    noise_factor: float = 3.0, classes: list[int] | None = None,
+) -> np.ndarray:
+    """Move each boundary to where the next segment's characteristic movement emerges.
+
+    From the peak of the next segment's channel, walk back while the channel stays above
+    ``threshold`` × that peak; the onset is the first frame above it. The shift never crosses the
+    previous segment's own peak (co-articulation allows overlap, not a primitive swallowing its
+    predecessor) and keeps both segments at least ``min_len`` frames long. ``labels`` are class
+    indices, or segment ids when ``classes`` maps each id to its class.
+    """
+    from .decode import runs
+
+    labels = np.array(labels, copy=True)
+    segs = runs(labels)
+    if len(segs) < 2:
+        return labels
+    rate = motion.rate_hz
+    max_shift = int(round(max_shift_s * rate))
+    starts = [s[1] for s in segs]
+    cls_of = (lambda x: x) if classes is None else (lambda x: classes[x])
+    for i in range(1, len(segs)):
+        c_prev, a_prev, _ = segs[i - 1]
+        c, a, b = segs[i]
+        c_prev, c = cls_of(c_prev), cls_of(c)
+        a_prev = starts[i - 1]
+        e = channel(motion, c)
+        e_prev = channel(motion, c_prev)
+        peak = a + int(np.argmax(e[a : b + 1]))
+        prev_peak = a_prev + int(np.argmax(e_prev[a_prev:a])) if a > a_prev else a_prev
+        lo = max(prev_peak + 1, a_prev + min_len, a - max_shift)
+        hi = min(peak, b - min_len + 1)
+        if hi <= lo:
+            continue
+        if c == c_prev:
+            continue
+        # never below the channel's resting level: tremor and noise are not an onset
+        level = max(threshold * e[peak], noise_factor * float(np.percentile(e, 10)))
+        below = np.flatnonzero(e[lo:hi + 1] < level)
+        if below.size == 0:
+            continue  # the channel never rests between the two: keep the decoder's boundary
+        onset = _extrapolated_onset(e, lo + int(below[-1]) + 1, peak, level)
+        starts[i] = int(min(max(onset, lo), hi))
+    out = np.empty_like(labels)
+    bounds = starts + [len(labels)]
+    for i, (c, _, _) in enumerate(segs):
+        out[bounds[i] : bounds[i + 1]] = c
+    return out
+
+
+def _crossing(e: np.ndarray, i: int, level: float) -> float:
+    """Fractional frame where ``e`` rises through ``level`` between frames i−1 and i."""
+    if i <= 0:
+        return float(i)
+    a, b = e[i - 1], e[i]
+    return float(i - 1 + (level - a) / (b - a)) if b > a else float(i)
+
+
+def _minjerk_tau(fraction: float) -> float:
+    """Phase τ at which a minimum-jerk speed profile 16τ²(1−τ)² first reaches ``fraction`` of its peak."""
+    f = min(max(fraction, 1e-6), 1.0)
+    return 0.5 * (1.0 - np.sqrt(max(1.0 - np.sqrt(f), 0.0)))
+
+
+def _extrapolated_onset(e: np.ndarray, first_above: int, peak: int, level: float, damping: float = 0.6) -> int:
+    """Where the rise that crosses ``level`` at ``first_above`` actually began.
+
+    A threshold crossing always lags a smooth onset. Reading the rise at two levels (the
+    threshold and a quarter of the peak) and assuming a minimum-jerk shape places the start
+    (τ = 0) whatever the primitive's duration; ``damping`` < 1 hedges against rises that are
+    steeper than minimum jerk (smoothing and lag already spread them).
+    """
+    top = e[peak]
+    quarter = 0.25 * top
+    if top <= 0 or level >= quarter:
+        return first_above
+    above = np.flatnonzero(e[first_above : peak + 1] >= quarter)
+    if above.size == 0:
+        return first_above
+    t_lo = _crossing(e, first_above, level)
+    t_q = _crossing(e, first_above + int(above[0]), quarter)
+    tau_lo, tau_q = _minjerk_tau(level / top), _minjerk_tau(0.25)
+    back = damping * tau_lo / (tau_q - tau_lo) * max(t_q - t_lo, 0.0)
+    return int(round(t_lo - back))
+
+
+def split_repeats(
+    motion: Motion,
+    labels: np.ndarray,
+    feats: Frames,
+    min_len: int,
+    rest_level: float = 0.12,
+    min_gap_s: float = 0.2,
+    min_peak: float = 0.3,
+) -> list[tuple[int, int, int]]:
+    """Runs of one class, split where two strokes are separated by a rest.
+
+    Returns (class, start, end) segments; a split puts the boundary at the onset of the second
+    stroke. A back-and-forth twist reverses without resting, so it stays one segment.
+    """
+    from .decode import runs
+
+    out: list[tuple[int, int, int]] = []
+    min_gap = max(2, int(round(min_gap_s * motion.rate_hz)))
+    for c, a, b in runs(labels):
+        e = channel(motion, c)[a : b + 1]
+        peak = float(e.max()) if e.size else 0.0
+        pieces = [(a, b)]
+        if peak > 0 and (b - a + 1) >= 2 * min_len + min_gap:
+            quiet = e < rest_level * peak
+            cut = _longest_inner_gap(quiet, min_gap)
+            if cut is not None:
+                g0, g1 = cut
+                left, right = e[:g0], e[g1 + 1 :]
+                if (
+                    left.size >= min_len
+                    and right.size >= min_len
+                    and left.max(initial=0) >= min_peak * peak
+                    and right.max(initial=0) >= min_peak * peak
+                ):
+                    split = a + g1 + 1
+                    pieces = [(a, split - 1), (split, b)]
+        out.extend((c, s, t) for s, t in pieces)
+    return out
+
+
+def forced_split(motion: Motion, cls: int, a: int, b: int, min_len: int) -> int:
+    """Start of the second of two same-class strokes known to lie in frames a…b.
+
+    The onset after the deepest rest between the two strokes: where the channel, having fallen
+    to its minimum between them, rises again above 10 % of the later stroke's peak.
+    """
+    e = channel(motion, cls)[a : b + 1]
+    n = len(e)
+    lo, hi = min_len, n - min_len
+    if hi <= lo:
+        return a + n // 2
+    # the valley between the strokes: lowest point with a fair share of the movement either side
+    mass = np.cumsum(e) / max(float(e.sum()), 1e-12)
+    inner = np.flatnonzero((mass >= 0.15) & (mass <= 0.85) & (np.arange(n) >= lo) & (np.arange(n) < hi))
+    dip = int(inner[np.argmin(e[inner])]) if inner.size else lo + int(np.argmin(e[lo:hi]))
+    after = e[dip:]
+    level = max(0.04 * float(after.max(initial=0)), 3.0 * float(np.percentile(e, 10)))
+    rising = np.flatnonzero(after[: hi - dip] >= level)
+    onset = dip + (int(rising[0]) if rising.size else 0)
+    return a + int(min(max(onset, lo), hi))
+
+
+def _longest_inner_gap(quiet: np.ndarray, min_gap: int) -> tuple[int, int] | None:
+    """Longest run of True not touching either end, if at least ``min_gap`` long."""
+    best = None
+    n = len(quiet)
+    i = 0
+    while i < n:
+        if quiet[i]:
+            j = i
+            while j + 1 < n and quiet[j + 1]:
+                j += 1
+            if i > 0 and j < n - 1 and (j - i + 1) >= min_gap:
+                if best is None or (j - i) > (best[1] - best[0]):
+                    best = (i, j)
+            i = j + 1
+        else:
+            i += 1
+    return best
+
+
+def segment_confidence(post: np.ndarray, segs: list[tuple[int, int, int]], weight: np.ndarray) -> list[float]:
+    """Mean posterior of the chosen class over a segment, weighted by activity (rest says little)."""
+    out = []
+    for c, a, b in segs:
+        w = weight[a : b + 1] + 1e-6
+        out.append(float(np.sum(post[a : b + 1, c] * w) / np.sum(w)))
+    return out
