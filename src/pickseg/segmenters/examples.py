@@ -66,7 +66,7 @@ class ExamplesSegmenter(Segmenter):
         seed: int = 0,
         min_duration_s: float = 0.3,
         switch_penalty: float = 4.0,
-        rot_threshold: float = 0.2,
+        rot_threshold: float = 0.13,
         lever_m: float = 0.1,
         gain: float = 3.0,
         onset_threshold: float = 0.04,

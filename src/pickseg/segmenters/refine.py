@@ -61,8 +61,8 @@ def refine_onsets(
         a_prev = starts[i - 1]
         e = channel(motion, c)
         e_prev = channel(motion, c_prev)
-        peak = a + int(np.argmax(e[a : b + 1]))
-        prev_peak = a_prev + int(np.argmax(e_prev[a_prev:a])) if a > a_prev else a_prev
+        peak = a + _first_strong(e[a : b + 1])
+        prev_peak = a_prev + _last_strong(e_prev[a_prev:a]) if a > a_prev else a_prev
         lo = max(prev_peak + 1, a_prev + min_len, a - max_shift)
         hi = min(peak, b - min_len + 1)
         if hi <= lo:
@@ -81,6 +81,25 @@ def refine_onsets(
     for i, (c, _, _) in enumerate(segs):
         out[bounds[i] : bounds[i + 1]] = c
     return out
+
+
+def _first_strong(e: np.ndarray, frac: float = 0.8) -> int:
+    """Peak of the first stroke that reaches ``frac`` of the maximum (a back-and-forth primitive's
+    later strokes must not hide where it began)."""
+    if e.size == 0:
+        return 0
+    strong = np.flatnonzero(e >= frac * e.max())
+    i = int(strong[0])
+    while i + 1 < len(e) and e[i + 1] >= e[i]:
+        i += 1
+    return i
+
+
+def _last_strong(e: np.ndarray, frac: float = 0.8) -> int:
+    """Last frame where a segment's own movement is still near its maximum."""
+    if e.size == 0:
+        return 0
+    return int(np.flatnonzero(e >= frac * e.max())[-1])
 
 
 def _crossing(e: np.ndarray, i: int, level: float) -> float:
@@ -126,7 +145,7 @@ def split_repeats(
     min_len: int,
     rest_level: float = 0.12,
     min_gap_s: float = 0.2,
-    min_peak: float = 0.3,
+    min_peak: float = 0.1,
 ) -> list[tuple[int, int, int]]:
     """Runs of one class, split where two strokes are separated by a rest.
 
@@ -152,6 +171,7 @@ def split_repeats(
                     and right.size >= min_len
                     and left.max(initial=0) >= min_peak * peak
                     and right.max(initial=0) >= min_peak * peak
+                    and _is_stroke(right)
                 ):
                     split = a + g1 + 1
                     pieces = [(a, split - 1), (split, b)]
@@ -179,6 +199,13 @@ def forced_split(motion: Motion, cls: int, a: int, b: int, min_len: int) -> int:
     rising = np.flatnonzero(after[: hi - dip] >= level)
     onset = dip + (int(rising[0]) if rising.size else 0)
     return a + int(min(max(onset, lo), hi))
+
+
+def _is_stroke(e: np.ndarray) -> bool:
+    """A whole movement rises and falls inside the piece; the rising edge of the *next*
+    primitive's leakage into this channel does not (it peaks at the piece's end)."""
+    top = int(np.argmax(e))
+    return top < len(e) - 2 and e[-1] <= 0.5 * e[top]
 
 
 def _longest_inner_gap(quiet: np.ndarray, min_gap: int) -> tuple[int, int] | None:
