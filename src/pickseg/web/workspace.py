@@ -1,0 +1,331 @@
+"""What the page works on: the recordings of one directory, their runs, sidecars and feedback.
+
+Everything the page may write goes through here, and only to two places: a recording's labels
+sidecar (CONTRACTS §2) and the feedback store (``DIR/.pickseg/feedback.sqlite3`` by default).
+Method runs stay in memory for the life of the server; the language-model call log, which the
+llm method always keeps, is pointed inside ``DIR/.pickseg`` too.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import PicksegError
+from ..types import LABELS, Motion, Segment, Segmentation
+from .paths import PathRefused, Root
+
+RECORDING_SUFFIXES = (".mat", ".csv", ".npz")
+STATE_DIR = ".pickseg"
+MAX_TEXT_CHARS = 4000
+
+# What the page offers per method: parameter name -> (kind, choices or None, default).
+METHOD_PARAMS: dict[str, dict[str, tuple[str, tuple[str, ...] | None, str]]] = {
+    "rules": {},
+    "examples": {},
+    "guided": {"instruction": ("text", None, "")},
+    "llm": {
+        "approach": ("choice", ("A", "B", "C", "feedback"), "C"),
+        "llm": ("text", None, "local"),
+        "base_url": ("text", None, ""),
+        "encoding": ("choice", ("summary", "raw"), "summary"),
+    },
+}
+
+
+@dataclass
+class Run:
+    """One method's answer for one recording, as the page shows it."""
+
+    key: str  # e.g. "rules" or "llm:C:local"
+    segmentation: Segmentation
+    created: str
+
+    def to_dict(self) -> dict:
+        return {"key": self.key, "created": self.created, "text": self.segmentation.to_text(),
+                **self.segmentation.to_dict()}
+
+
+@dataclass
+class _Loaded:
+    motion: Motion
+    mtime: float
+    runs: dict[str, Run] = field(default_factory=dict)
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def clean_params(method: str, params: dict | None) -> dict:
+    """Only the parameters the page offers for ``method``, checked; unknown ones are refused."""
+    if method not in METHOD_PARAMS:
+        raise PicksegError(None, f"unknown method {method!r} (choose from {', '.join(METHOD_PARAMS)})")
+    spec = METHOD_PARAMS[method]
+    out = {}
+    for name, value in (params or {}).items():
+        if name not in spec:
+            raise PicksegError(None, f"method {method} takes no parameter {name!r}")
+        kind, choices, _ = spec[name]
+        if not isinstance(value, str) or len(value) > MAX_TEXT_CHARS:
+            raise PicksegError(None, f"parameter {name} must be text of at most {MAX_TEXT_CHARS} characters")
+        value = value.strip()
+        if choices is not None and value not in choices:
+            raise PicksegError(None, f"parameter {name} must be one of {', '.join(choices)}")
+        if value:
+            out[name] = value
+    backend = out.get("llm", "local")
+    if method == "llm" and not (backend == "local" or backend.startswith("openai:")):
+        # 'local:PATH.gguf' would name a file outside DIR: the page offers the embedded model only
+        raise PicksegError(None, "llm must be 'local' (the embedded model) or 'openai:MODEL'")
+    base_url = out.get("base_url", "")
+    if base_url and not base_url.startswith(("http://", "https://")):
+        raise PicksegError(None, "base_url must be an http:// or https:// address")
+    if method == "guided" and not out.get("instruction"):
+        raise PicksegError(None, "the guided method needs a sentence, e.g. 'twist it, then pull it off'")
+    return out
+
+
+class Workspace:
+    """The served directory with its loaded motions, runs and feedback store (thread-safe)."""
+
+    def __init__(self, root: Root, *, feedback_path: Path | None = None, input: str = "auto",
+                 rate_hz: float = 20.0, sigma_s: float = 0.1, frame: str | None = None) -> None:
+        self.root = root
+        self.state_dir = root.path / STATE_DIR
+        self.feedback_path = Path(feedback_path) if feedback_path else self.state_dir / "feedback.sqlite3"
+        self.input, self.rate_hz, self.sigma_s, self.frame = input, rate_hz, sigma_s, frame
+        self._loaded: dict[Path, _Loaded] = {}
+        self._fitted: dict[str, object] = {}
+        self._generation = 0  # bumps on every save, so learned methods refit with the new correction
+        self._lock = threading.RLock()
+        self.evaluation_lock = threading.Lock()  # one evaluation at a time: they are CPU-bound
+
+    # -- listing -------------------------------------------------------------------------------
+    def recordings(self) -> list[dict]:
+        """Every recording in the root and its non-hidden subfolders (train/, test/) with status."""
+        from ..io import labels_path
+
+        corrected = self._corrected_names()
+        rows = []
+        for path in self._recording_files():
+            rel = self.root.relative(path)
+            with self._lock:
+                loaded = self._loaded.get(path)
+                runs = sorted(loaded.runs) if loaded else []
+            rows.append({
+                "path": rel,
+                "name": path.name,
+                "truth": labels_path(path).is_file(),
+                "corrected": rel in corrected,
+                "methods": runs,
+            })
+        return rows
+
+    def _recording_files(self) -> list[Path]:
+        from ..io import find_recordings
+
+        folders = [self.root.path] + sorted(
+            d for d in self.root.path.iterdir() if d.is_dir() and not d.name.startswith("."))
+        files = []
+        for folder in folders:
+            for path in find_recordings(folder):
+                resolved = path.resolve()
+                if resolved.is_relative_to(self.root.path):  # a symlink out of the root is not listed
+                    files.append(resolved)
+        return files
+
+    def _corrected_names(self) -> set[str]:
+        if not self.feedback_path.is_file():
+            return set()
+        return {c.recording for c in self._store().list()}
+
+    # -- one recording -------------------------------------------------------------------------
+    def _recording_path(self, rel: str) -> Path:
+        path = self.root.resolve(rel)
+        if path.suffix.lower() not in RECORDING_SUFFIXES:
+            raise PathRefused(rel, f"not a recording (expected {', '.join(RECORDING_SUFFIXES)})", 400)
+        return path
+
+    def _load(self, rel: str) -> _Loaded:
+        path = self._recording_path(rel)
+        mtime = path.stat().st_mtime
+        with self._lock:
+            hit = self._loaded.get(path)
+            if hit is not None and hit.mtime == mtime:
+                return hit
+        motion = self._read(path)
+        loaded = _Loaded(motion, mtime)  # a changed file drops its runs: they fit the old one
+        with self._lock:
+            self._loaded[path] = loaded
+        return loaded
+
+    def _read(self, path: Path) -> Motion:
+        from ..io import load_motion
+
+        return load_motion(path, input=self.input, rate_hz=self.rate_hz, sigma_s=self.sigma_s, frame=self.frame)
+
+    def truth(self, rel: str, motion: Motion) -> Segmentation | None:
+        from ..io import labels_path, read_labels
+
+        sidecar = labels_path(self._recording_path(rel))
+        if not sidecar.is_file():
+            return None
+        return read_labels(sidecar, len(motion), motion.rate_hz)
+
+    def recording(self, rel: str) -> dict:
+        """The motion as the page plots it (normalised channels) with truth and runs."""
+        from ..preprocess import supremum
+
+        loaded = self._load(rel)
+        m = loaded.motion
+        sv, sw = supremum(m.v, m.w)
+        truth = self.truth(rel, m)
+        return {
+            "path": rel,
+            "name": Path(rel).name,
+            "rate_hz": m.rate_hz,
+            "n_samples": len(m),
+            "t": np.round(m.t, 4).tolist(),
+            "channels": {
+                "p_1": _rounded(m.v[:, 0] / sv), "p_2": _rounded(m.v[:, 1] / sv),
+                "p_3": _rounded(m.v[:, 2] / sv), "w_1": _rounded(m.w[:, 0] / sw),
+                "w_2": _rounded(m.w[:, 1] / sw), "w_3": _rounded(m.w[:, 2] / sw),
+            },
+            "supremum": {"linear": sv, "angular": sw},
+            "repairs": list(m.repairs),
+            "truth": None if truth is None else {**truth.to_dict(), "text": truth.to_text()},
+            "runs": [r.to_dict() for r in loaded.runs.values()],
+            "labels": list(LABELS),
+        }
+
+    # -- methods -------------------------------------------------------------------------------
+    def segment(self, rel: str, method: str, params: dict | None) -> dict:
+        """Run one method on one recording; the answer joins the recording's runs."""
+        loaded = self._load(rel)
+        segmenter = self._segmenter(method, params)
+        seg = segmenter.predict(loaded.motion)
+        seg.recording = rel
+        key = seg.method or method
+        run = Run(key, seg, _now())
+        with self._lock:
+            loaded.runs[key] = run
+        return run.to_dict()
+
+    def method_params(self, method: str, params: dict) -> dict:
+        """Checked parameters, with the llm method's log and feedback kept inside the root."""
+        params = clean_params(method, params)
+        if method == "llm":
+            self.state_dir.mkdir(exist_ok=True)
+            params.update(log_path=self.state_dir / "llm-log.sqlite3", feedback_path=self.feedback_path)
+        return params
+
+    def _segmenter(self, method: str, params: dict):
+        from ..segmenters import get_segmenter
+
+        params = self.method_params(method, params)
+        key = json.dumps([method, {k: str(v) for k, v in params.items()}, self._generation])
+        with self._lock:
+            if key in self._fitted:
+                return self._fitted[key]
+            try:
+                segmenter = get_segmenter(method, **params)
+            except (TypeError, ValueError) as exc:
+                raise PicksegError(None, f"cannot build method {method}: {exc}") from None
+            segmenter.fit(self._examples(method))
+            self._fitted[key] = segmenter
+            return segmenter
+
+    def _examples(self, method: str) -> list:
+        """The dataset's labelled train/ recordings, plus the page's corrections for learners."""
+        from ..io import labels_path, load_dataset, read_labels
+        from ..segmenters import Example
+
+        if method == "rules":
+            return []
+        examples = []
+        try:
+            train = load_dataset(self.root.path).train
+        except PicksegError:
+            train = []
+        for path in train:
+            motion = self._read(path)
+            truth = read_labels(labels_path(path), len(motion), motion.rate_hz)
+            if truth is not None:
+                examples.append(Example(motion, truth))
+        if method in ("examples", "guided") and self.feedback_path.is_file():
+            examples.extend(self._store().examples())
+        return examples
+
+    # -- corrections ---------------------------------------------------------------------------
+    def parse_text(self, rel: str, text: str) -> dict:
+        """The paper's text form (or the JSON answer form) → a segmentation of this recording.
+
+        Unambiguous slips (a gap, an index past the end) are repaired as for a model's answer
+        and listed in ``notes``; an unknown label or unreadable text is refused.
+        """
+        from ..segmenters.llm.parse import ReplyError, parse_reply
+        from ..segmenters.llm.repair import repair
+
+        if len(text) > MAX_TEXT_CHARS:
+            raise PicksegError(rel, f"text longer than {MAX_TEXT_CHARS} characters")
+        motion = self._load(rel).motion
+        try:
+            segments, repairs = repair(parse_reply(text), len(motion))
+        except ReplyError as exc:
+            raise PicksegError(rel, f"cannot read the text form: {exc}") from None
+        seg = Segmentation(segments, len(motion), motion.rate_hz, "typed", rel, repairs)
+        return seg.to_dict()
+
+    def build(self, rel: str, segments: list[dict], n_samples: int) -> Segmentation:
+        """The page's edited segments as a checked Segmentation (contiguous, covering)."""
+        if not isinstance(segments, list) or not segments:
+            raise PicksegError(rel, "no segments to save")
+        try:
+            segs = [Segment(str(s["label"]), int(s["start"]), int(s["end"])) for s in segments]
+            return Segmentation(segs, n_samples, self._load(rel).motion.rate_hz, "corrected", rel)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise PicksegError(rel, f"invalid segments: {exc}") from None
+
+    def save(self, rel: str, segments: list[dict], base: str | None) -> dict:
+        """Write the labels sidecar and a feedback record (the model's answer it corrects)."""
+        from ..feedback.store import Correction
+        from ..io import labels_path, write_labels
+
+        loaded = self._load(rel)
+        seg = self.build(rel, segments, len(loaded.motion))
+        path = self._recording_path(rel)
+        sidecar = labels_path(path)
+        if sidecar.is_symlink() or not sidecar.parent.resolve().is_relative_to(self.root.path):
+            raise PathRefused(rel, "the labels sidecar is a link or lies outside the served directory")
+        base_run = loaded.runs.get(base) if base else None
+        with self._lock:
+            write_labels(sidecar, seg)
+            self.state_dir.mkdir(exist_ok=True)
+            record_id = self._store().add(Correction(
+                recording=rel,
+                velocity=loaded.motion.velocity,
+                rate_hz=loaded.motion.rate_hz,
+                correct=seg,
+                model_answer=base_run.segmentation.to_text() if base_run else None,
+                approach=base_run.key if base_run else None,
+                created=_now(),
+                id=None,
+            ))
+            self._generation += 1
+        return {"sidecar": self.root.relative(sidecar), "feedback_id": record_id,
+                "text": seg.to_text(), "segmentation": seg.to_dict()}
+
+    def _store(self):
+        from ..feedback.store import FeedbackStore
+
+        return FeedbackStore(self.feedback_path)
+
+
+def _rounded(x: np.ndarray) -> list[float]:
+    return np.round(x, 4).tolist()
