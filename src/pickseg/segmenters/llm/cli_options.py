@@ -1,0 +1,76 @@
+"""The language-model options that ``segment`` and ``evaluate`` share (one call each)."""
+
+from __future__ import annotations
+
+import argparse
+
+from .encoding import ENCODINGS
+from .prompt import APPROACHES, check_approach
+
+
+def _approaches(text: str) -> str:
+    try:
+        return ",".join(check_approach(a.strip()) for a in text.split(",") if a.strip())
+    except Exception:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: choose from {', '.join(APPROACHES)} (comma-separated where several)") from None
+
+
+def add_llm_args(parser: argparse.ArgumentParser, multiple: bool = False) -> None:
+    """Add the ``--method llm`` options; ``multiple`` lets ``--approach`` name several (evaluate)."""
+    g = parser.add_argument_group("language model (--method llm)")
+    g.add_argument("--llm", default="local", metavar="SPEC",
+                   help="backend: 'local' (embedded SmolLM2-135M via llama-cpp-python, offline), "
+                        "'local:PATH.gguf' (another GGUF file) or 'openai:MODEL' (any OpenAI-compatible "
+                        "server; reads OPENAI_API_KEY and OPENAI_BASE_URL). Default: local")
+    g.add_argument("--llm-base-url", default=None, metavar="URL",
+                   help="server for openai:MODEL, e.g. http://localhost:11434/v1 (Ollama); "
+                        "overrides OPENAI_BASE_URL")
+    g.add_argument("--approach", type=_approaches, default="C", metavar="A|B|C|feedback",
+                   help="the paper's teaching: A (Table I explanation), B (example recordings), "
+                        "C (both), feedback (C plus stored corrections)"
+                        + ("; several, comma-separated, e.g. A,B,C,feedback" if multiple else "")
+                        + ". Default: C")
+    g.add_argument("--encoding", choices=ENCODINGS, default="summary",
+                   help="how the series is written: raw (the paper's normalised 20 Hz table) or "
+                        "summary (runs of dominant axes and magnitudes; far fewer tokens). Default: summary")
+    g.add_argument("--no-cache", action="store_true",
+                   help="always ask the model, even when the call log holds an identical request")
+    g.add_argument("--prompt-dir", default=None, metavar="DIR",
+                   help="your own copies of the prompt templates (*.md); missing files fall back "
+                        "to the packaged ones")
+    g.add_argument("--llm-log", default=None, metavar="PATH",
+                   help="SQLite call log (default $PICKSEG_HOME/llm-log.sqlite3, PICKSEG_HOME=~/.pickseg)")
+    g.add_argument("--feedback-store", default=None, metavar="PATH",
+                   help="corrections for --approach feedback (default $PICKSEG_HOME/feedback.sqlite3)")
+    g.add_argument("--llm-context", type=int, default=None, metavar="TOKENS",
+                   help="the model's context window, when pickseg does not know it (default 8192 "
+                        "for unknown models and for local)")
+    g.add_argument("--llm-temperature", type=float, default=0.0, metavar="T",
+                   help="sampling temperature of the model (default 0)")
+    g.add_argument("--llm-seed", type=int, default=0, metavar="N",
+                   help="sampling seed (default 0)")
+    g.add_argument("--llm-timeout", type=float, default=60.0, metavar="S",
+                   help="seconds per HTTP request before it is retried (default 60)")
+    g.add_argument("--llm-retries", type=int, default=4, metavar="N",
+                   help="retries on 429, 5xx and timeouts, with exponential back-off honouring "
+                        "Retry-After (default 4)")
+    g.add_argument("--llm-concurrency", type=int, default=4, metavar="N",
+                   help="requests in flight at once when segmenting many recordings (default 4)")
+
+
+def approaches_from_args(args: argparse.Namespace) -> list[str]:
+    """The approaches ``--approach`` names, in order (``A,B,C,feedback`` → four)."""
+    return args.approach.split(",")
+
+
+def llm_params_from_args(args: argparse.Namespace) -> dict:
+    """Keyword arguments of :class:`~pickseg.segmenters.llm.LLMSegmenter` (first approach named)."""
+    return dict(
+        approach=approaches_from_args(args)[0],
+        llm=args.llm, base_url=args.llm_base_url, encoding=args.encoding, no_cache=args.no_cache,
+        prompt_dir=args.prompt_dir, log_path=args.llm_log, feedback_path=args.feedback_store,
+        context_window=args.llm_context, temperature=args.llm_temperature, seed=args.llm_seed,
+        timeout=args.llm_timeout, max_retries=args.llm_retries,
+        concurrency=args.llm_concurrency,
+    )

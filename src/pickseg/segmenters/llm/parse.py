@@ -1,0 +1,110 @@
+"""Read a model's answer: the JSON the schema asks for, or the paper's text form.
+
+Both shapes arrive wrapped in prose, markdown or code fences, sometimes truncated; this module
+only extracts ``(label, start, end)`` triples. Whether they form a valid segmentation is
+:mod:`.repair`'s job.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+
+from ...types import LABELS
+
+
+class ReplyError(ValueError):
+    """The reply holds no segmentation we can read or repair (the message says why)."""
+
+
+@dataclass(frozen=True)
+class RawSegment:
+    """A segment as the model wrote it: label lower-cased but not yet checked."""
+
+    label: str
+    start: int
+    end: int
+
+
+def segmentation_schema(max_segments: int | None = None) -> dict:
+    """The JSON schema of an answer: ``{"segments": [{"label", "start", "end"}]}``."""
+    items = {
+        "type": "object",
+        "properties": {
+            "label": {"type": "string", "enum": list(LABELS)},
+            "start": {"type": "integer"},
+            "end": {"type": "integer"},
+        },
+        "required": ["label", "start", "end"],
+        "additionalProperties": False,
+    }
+    arr: dict = {"type": "array", "items": items}
+    if max_segments:  # bounds only where the backend is a grammar (OpenAI's strict mode is picky)
+        arr.update(minItems=1, maxItems=int(max_segments))
+    return {"type": "object", "properties": {"segments": arr}, "required": ["segments"],
+            "additionalProperties": False}
+
+
+_FENCE = re.compile(r"```[a-zA-Z]*")
+_JSON_ITEM = re.compile(
+    r'\{\s*"label"\s*:\s*"([^"]*)"\s*,\s*"start"\s*:\s*"?(-?\d+)"?\s*,\s*"end"\s*:\s*"?(-?\d+)"?')
+_DASH = r"(?:\u2013|\u2014|\u2012|\u2212|-|to)"
+_TEXT = re.compile(
+    rf"\b([A-Za-z]+)\b[\s:]*(\(\s*)?(indices|index|idx)?\s*:?\s*(\d+)\s*{_DASH}\s*(\d+)",
+    re.IGNORECASE)
+
+
+def parse_reply(text: str) -> list[RawSegment]:
+    """Triples in the order written; JSON first, the paper's text form otherwise."""
+    if not text or not text.strip():
+        raise ReplyError("the reply is empty")
+    cleaned = _FENCE.sub(" ", text).replace("*", "").replace("`", "")
+    found = _from_json(cleaned)
+    if found is None:
+        found = [RawSegment(lab.lower(), int(a), int(b)) for lab, a, b in _JSON_ITEM.findall(cleaned)]
+    if not found:
+        found = _from_text(cleaned)
+    if not found:
+        snippet = " ".join(text.split())[:120]
+        raise ReplyError(f"no segments found in the reply {snippet!r}")
+    return found
+
+
+def _from_json(text: str) -> list[RawSegment] | None:
+    decoder = json.JSONDecoder()
+    for m in re.finditer(r"[\[{]", text):
+        try:
+            obj, _ = decoder.raw_decode(text, m.start())
+        except json.JSONDecodeError:
+            continue
+        items = obj.get("segments") if isinstance(obj, dict) else obj
+        if not isinstance(items, list) or not items:
+            continue
+        out = []
+        for it in items:
+            if not isinstance(it, dict) or not {"label", "start", "end"} <= set(it):
+                break
+            try:
+                out.append(RawSegment(str(it["label"]).strip().lower(), int(it["start"]), int(it["end"])))
+            except (TypeError, ValueError):
+                break
+        else:
+            return out
+    return None
+
+
+def _from_text(text: str) -> list[RawSegment]:
+    out = []
+    for m in _TEXT.finditer(text):
+        word = m.group(1).lower()
+        explicit = bool(m.group(2) or m.group(3))  # "(Index a–b)" names a segment, whatever the word
+        if word in LABELS or (explicit and word not in _PROSE):
+            out.append(RawSegment(word, int(m.group(4)), int(m.group(5))))
+    return out
+
+
+# words that precede an index range in prose without naming a primitive
+_PROSE = {"from", "samples", "sample", "rows", "row", "series", "range", "between", "is", "at", "and",
+          "segment", "segments", "the", "in", "of", "for", "with", "frames", "frame", "index",
+          "indices"}

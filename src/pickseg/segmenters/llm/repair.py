@@ -1,0 +1,65 @@
+"""Turn a model's triples into a contiguous segmentation, repairing only what is unambiguous.
+
+Indices past the end are clipped, unsorted segments sorted, gaps closed by extending the
+earlier segment, overlaps resolved in favour of the earlier one, and empty or swallowed
+segments dropped; each repair is reported in words. A label outside the vocabulary, or nothing
+left at all, is not guessable: :class:`~.parse.ReplyError`, so the caller can ask again.
+"""
+
+from __future__ import annotations
+
+from ...types import LABELS, Segment
+from .parse import RawSegment, ReplyError
+
+
+def repair(raw: list[RawSegment], n_samples: int) -> tuple[list[Segment], list[str]]:
+    """Contiguous segments covering ``0 … n_samples-1`` and the list of repairs made."""
+    if n_samples <= 0:
+        raise ReplyError("the series is empty")
+    bad = sorted({r.label for r in raw if r.label not in LABELS})
+    if bad:
+        raise ReplyError(f"unknown label(s) {', '.join(map(repr, bad))} "
+                         f"(expected one of {', '.join(LABELS)})")
+    if not raw:
+        raise ReplyError("no segments")
+    last = n_samples - 1
+    repairs: list[str] = []
+    spans: list[list] = []
+    for r in raw:
+        a, b = r.start, r.end
+        if b < a:
+            repairs.append(f"swapped reversed range of {r.label} ({a}–{b})")
+            a, b = b, a
+        if a > last:
+            repairs.append(f"dropped {r.label} ({a}–{b}): starts past the last index {last}")
+            continue
+        if b > last or a < 0:
+            repairs.append(f"clipped {r.label} ({a}–{b}) to {max(a, 0)}–{min(b, last)}")
+            a, b = max(a, 0), min(b, last)
+        spans.append([r.label, a, b])
+    if not spans:
+        raise ReplyError(f"every segment lies past the last index {last}")
+    ordered = sorted(spans, key=lambda s: (s[1], s[2]))
+    if ordered != spans:
+        repairs.append("sorted the segments into chronological order")
+    out: list[list] = []
+    for label, a, b in ordered:
+        if out:
+            prev = out[-1]
+            if b <= prev[2]:
+                repairs.append(f"dropped {label} ({a}–{b}): inside {prev[0]} ({prev[1]}–{prev[2]})")
+                continue
+            if a <= prev[2]:
+                repairs.append(f"overlap of {prev[0]} and {label}: {label} now starts at {prev[2] + 1}")
+                a = prev[2] + 1
+            elif a > prev[2] + 1:
+                repairs.append(f"closed the gap {prev[2] + 1}–{a - 1} by extending {prev[0]}")
+                prev[2] = a - 1
+        out.append([label, a, b])
+    if out[0][1] > 0:
+        repairs.append(f"extended {out[0][0]} to start at 0 (was {out[0][1]})")
+        out[0][1] = 0
+    if out[-1][2] < last:
+        repairs.append(f"extended {out[-1][0]} to the last index {last} (was {out[-1][2]})")
+        out[-1][2] = last
+    return [Segment(label, a, b) for label, a, b in out], repairs

@@ -1,0 +1,182 @@
+"""The paper's GPT segmenter, on any backend: ``LLMSegmenter(approach=...).fit(train).predict(m)``.
+
+One prediction = fit the prompt to the context window, ask (or answer from the call log),
+parse, repair what is unambiguous, ask once more with the validation error if needed, and
+return a contiguous :class:`~pickseg.types.Segmentation` whose notes say what was dropped
+from the prompt and what was repaired in the answer.
+"""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from ...errors import PicksegError
+from ...types import Motion, Segmentation
+from ..base import Example, Segmenter
+from .backends import Backend, Completion, make_backend
+from .log import CallLog, request_hash
+from .parse import ReplyError, parse_reply, segmentation_schema
+from .prompt import Prompt, PromptBuilder, check_approach
+from .repair import repair
+from .templates import Templates
+
+LOCAL_MAX_SEGMENTS = 8  # a grammar bound so a small model cannot list segments forever (paper: ≤ 5)
+
+
+@dataclass
+class LLMResult:
+    """A prediction with its provenance: the final answer text and the logged call ids."""
+
+    segmentation: Segmentation
+    answer: str
+    call_ids: list[int]
+    prompt: Prompt
+    repairs: list[str]
+
+
+class LLMSegmenter(Segmenter):
+    """Approach A, B, C or feedback of the paper on a language model (``--method llm``)."""
+
+    name = "llm"
+
+    def __init__(
+        self, approach: str = "C", llm: str = "local", base_url: str | None = None,
+        encoding: str = "summary", no_cache: bool = False, log_path: str | Path | None = None,
+        feedback_path: str | Path | None = None, corrections: Sequence | None = None,
+        prompt_dir: str | Path | None = None, temperature: float = 0.0, seed: int = 0,
+        max_tokens: int = 400, timeout: float = 60.0, max_retries: int = 4, concurrency: int = 4,
+        context_window: int | None = None, per_label: int = 5,
+    ) -> None:
+        self.approach = approach
+        self.llm = llm
+        self.base_url = base_url
+        self.encoding = encoding
+        self.no_cache = no_cache
+        self.log_path = log_path
+        self.feedback_path = feedback_path
+        self.corrections = corrections
+        self.prompt_dir = prompt_dir
+        self.temperature = temperature
+        self.seed = seed
+        self.max_tokens = max_tokens
+        self.timeout = timeout
+        self.max_retries = max_retries
+        self.concurrency = concurrency
+        self.context_window = context_window
+        self.per_label = per_label
+        self._backend: Backend | None = None
+        self._builder: PromptBuilder | None = None
+        self._lock = threading.Lock()
+        self.examples_: list[Example] = []
+        self.usage_ = {"calls": 0, "cached": 0, "prompt_tokens": 0, "completion_tokens": 0,
+                       "reasks": 0}
+
+    # -- estimator API ----------------------------------------------------------------------
+    def fit(self, examples: Sequence[Example] = ()) -> "LLMSegmenter":
+        """Keep the labelled examples (the 25 train recordings) for approaches B, C, feedback."""
+        self.examples_ = list(examples)
+        self._builder = None
+        return self
+
+    def predict(self, motion: Motion) -> Segmentation:
+        return self.predict_detailed(motion).segmentation
+
+    def predict_many(self, motions: Sequence[Motion]) -> list[Segmentation]:
+        """Predictions in input order, at most ``concurrency`` requests in flight."""
+        if len(motions) <= 1 or self.concurrency <= 1:
+            return [self.predict(m) for m in motions]
+        self._prepare()
+        with ThreadPoolExecutor(max_workers=min(self.concurrency, len(motions))) as pool:
+            return list(pool.map(self.predict, motions))
+
+    def predict_detailed(self, motion: Motion) -> LLMResult:
+        backend, builder = self._prepare()
+        if len(motion) == 0:
+            raise PicksegError(motion.path, "empty motion: nothing to segment")
+        prompt = builder.fit(motion, backend, self.max_tokens)
+        schema = segmentation_schema(LOCAL_MAX_SEGMENTS if backend.name == "local" else None)
+        messages = prompt.messages
+        call_ids: list[int] = []
+        error: ReplyError | None = None
+        for attempt in range(2):
+            reply = self._call(backend, messages, schema, motion)
+            call_ids.append(reply.call_id)
+            try:
+                segments, repairs = repair(parse_reply(reply.text), len(motion))
+            except ReplyError as exc:
+                error = exc
+                self._log().set_repairs(reply.call_id, [], error=f"invalid answer: {exc}")
+                if attempt == 0:
+                    with self._lock:
+                        self.usage_["reasks"] += 1
+                    retry = builder.templates.render("retry", error=str(exc), last_index=len(motion) - 1)
+                    messages = messages + [{"role": "assistant", "content": reply.text},
+                                           {"role": "user", "content": retry}]
+                continue
+            self._log().set_repairs(reply.call_id, repairs)
+            seg = Segmentation(segments, len(motion), motion.rate_hz,
+                               method=f"llm:{self.approach}:{self.llm}", recording=motion.name,
+                               notes=prompt.notes + [f"repaired: {r}" for r in repairs])
+            return LLMResult(seg, reply.text, call_ids, prompt, repairs)
+        raise PicksegError(motion.path, f"the model's answer is not a valid segmentation after one "
+                           f"retry: {error}")
+
+    # -- internals ----------------------------------------------------------------------------
+    def _prepare(self) -> tuple[Backend, PromptBuilder]:
+        with self._lock:
+            if self._backend is None:
+                self._backend = make_backend(self.llm, self.base_url, timeout=self.timeout,
+                                             max_retries=self.max_retries, seed=self.seed,
+                                             context_window=self.context_window)
+            if self._builder is None:
+                approach = check_approach(self.approach)
+                corrections = self.corrections
+                if approach == "feedback" and corrections is None:
+                    from ...feedback import FeedbackStore
+
+                    corrections = FeedbackStore(self.feedback_path).list()
+                self._builder = PromptBuilder(approach, self.encoding, Templates(self.prompt_dir),
+                                              self.examples_, corrections or (), self.per_label)
+            return self._backend, self._builder
+
+    def _log(self) -> CallLog:
+        return CallLog(self.log_path)
+
+    def _call(self, backend: Backend, messages: list[dict], schema: dict, motion: Motion) -> Completion:
+        """Ask the backend, or answer from the log when an identical request was answered."""
+        params = {"schema": schema, "max_tokens": self.max_tokens, "temperature": self.temperature,
+                  "seed": self.seed}
+        ident = backend.name if not getattr(backend, "base_url", None) else f"{backend.name}@{backend.base_url}"
+        h = request_hash(ident, backend.model, messages, params)
+        log = self._log()
+        meta = dict(approach=self.approach, encoding=self.encoding, recording=motion.name)
+        hit = None if self.no_cache else log.lookup(h)
+        if hit is not None:
+            cid = log.add(backend=backend.name, model=hit.model, params=params, messages=messages,
+                          req_hash=h, response=hit.response, prompt_tokens=hit.prompt_tokens,
+                          completion_tokens=hit.completion_tokens, latency_s=0.0, cached=True, **meta)
+            with self._lock:
+                self.usage_["cached"] += 1
+            return Completion(hit.response, hit.prompt_tokens or 0, hit.completion_tokens or 0,
+                              hit.model, cached=True, call_id=cid)
+        try:
+            reply = backend.complete(messages, schema=schema, max_tokens=self.max_tokens,
+                                     temperature=self.temperature, seed=self.seed)
+        except PicksegError as exc:
+            log.add(backend=backend.name, model=backend.model, params=params, messages=messages,
+                    req_hash=h, response=None, error=str(exc), **meta)
+            raise
+        reply.call_id = log.add(backend=backend.name, model=reply.model or backend.model, params=params,
+                                messages=messages, req_hash=h, response=reply.text,
+                                prompt_tokens=reply.prompt_tokens,
+                                completion_tokens=reply.completion_tokens,
+                                latency_s=round(reply.latency_s, 4), **meta)
+        with self._lock:
+            self.usage_["calls"] += 1
+            self.usage_["prompt_tokens"] += reply.prompt_tokens
+            self.usage_["completion_tokens"] += reply.completion_tokens
+        return reply

@@ -1,0 +1,154 @@
+"""The prompt builder per approach, the encodings and the context-window fitting."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from pickseg.errors import PicksegError
+from pickseg.feedback import Correction
+from pickseg.segmenters.base import Example
+from pickseg.segmenters.llm.backends import Backend
+from pickseg.segmenters.llm.encoding import encode
+from pickseg.segmenters.llm.prompt import PromptBuilder
+from pickseg.segmenters.llm.templates import Templates
+from pickseg.types import LABELS, Motion, Segment, Segmentation
+
+TABLE_I = "Rotation around x-axis"
+
+
+class CountingBackend(Backend):
+    """A backend that only counts (the estimate), with a chosen window."""
+
+    name = "count"
+
+    def __init__(self, window):
+        self.context_window = window
+
+
+def motion_of(label, n, rng):
+    v = rng.normal(0, 0.002, (n, 3))
+    w = rng.normal(0, 0.01, (n, 3))
+    s = np.sin(np.linspace(0, np.pi, n))
+    if label in ("pull",):
+        v[:, 0] += 0.15 * s
+    if label in ("slide", "swing"):
+        v[:, 1] += 0.1 * s
+    if label == "swing":
+        w[:, 2] += 0.8 * s
+    if label == "tilt":
+        w[:, 1] += 0.8 * s
+    if label == "twist":
+        w[:, 0] += 1.2 * s
+    return Motion(np.arange(n) / 20.0, v, w, 20.0)
+
+
+@pytest.fixture(scope="module")
+def train():
+    rng = np.random.default_rng(0)
+    out = []
+    for label in LABELS:
+        for _ in range(5):
+            m = motion_of(label, int(rng.integers(120, 200)), rng)  # 6–10 s, as in the paper
+            out.append(Example(m, Segmentation([Segment(label, 0, len(m) - 1)], len(m), 20.0)))
+    return out
+
+
+@pytest.fixture(scope="module")
+def target():
+    return motion_of("twist", 171, np.random.default_rng(3))
+
+
+def system_of(approach, train, encoding="summary", corrections=()):
+    b = PromptBuilder(approach, encoding, examples=train, corrections=corrections)
+    return b.build(motion_of("pull", 100, np.random.default_rng(9)))[0]["content"]
+
+
+def test_approach_a_explains_and_shows_no_examples(train):
+    system = system_of("A", train)
+    assert "Translation along x-axis, without significant rotation" in system
+    assert "twist: No translation, but rotation around x-axis" in system
+    assert "Example" not in system and "earliest significant change" in system
+
+
+def test_approach_b_shows_25_labelled_examples_and_no_explanation(train):
+    system = system_of("B", train)
+    assert "without significant rotation" not in system and "around x-axis" not in system
+    assert len(re.findall(r"^Example \d+: ", system, flags=re.M)) == 25
+    for i, label in enumerate(LABELS):
+        assert f"Example {5 * i + 1}: {label}" in system
+
+
+def test_approach_c_has_both_and_feedback_adds_corrections(train):
+    c = system_of("C", train)
+    assert "without significant rotation" in c and "Example 25: twist" in c
+    m = motion_of("pull", 90, np.random.default_rng(4))
+    truth = Segmentation([Segment("twist", 0, 40), Segment("pull", 41, 89)], 90, 20.0)
+    corr = Correction.from_motion(m, truth, model_answer="pull (Index 0–89)", recording="seq_01.mat")
+    fb = system_of("feedback", train, corrections=[corr])
+    assert fb.startswith(c.split("Answer only")[0][:200])
+    assert "Your answer: pull (Index 0–89)" in fb
+    assert "Correct answer: twist (Index 0–40), pull (Index 41–89)" in fb
+    assert "Your past mistakes" not in c
+
+
+def test_b_without_examples_is_refused():
+    with pytest.raises(PicksegError, match="labelled examples"):
+        PromptBuilder("B", "raw", examples=())
+
+
+def test_raw_encoding_is_the_supremum_normalised_table(target):
+    text = encode(target, "raw")
+    lines = text.splitlines()
+    assert lines[0] == "index p_1 p_2 p_3 w_1 w_2 w_3" and len(lines) == 172
+    values = np.array([[float(x) for x in ln.split()[1:]] for ln in lines[1:]])
+    assert np.isclose(np.abs(values[:, :3]).max(), 1.0) and np.isclose(np.abs(values[:, 3:]).max(), 1.0)
+    assert [int(ln.split()[0]) for ln in encode(target, "raw", step=4).splitlines()[1:]][-2:] == [168, 170]
+
+
+def test_summary_names_the_dominant_axes_in_far_fewer_tokens(target, train):
+    text = encode(target, "summary")
+    assert "rotate x" in text and "translate x" not in text
+    pull = encode(train[0].motion, "summary")
+    assert "translate x" in pull and "rotate" in pull
+    assert len(text) * 10 < len(encode(target, "raw"))
+    # the runs tile the series: first starts at 0, last ends at the final index
+    runs = [ln.split(":")[0] for ln in text.splitlines()[1:]]
+    assert runs[0].startswith("0-") and runs[-1].endswith(f"-{len(target) - 1}")
+
+
+def test_c_with_25_raw_examples_fits_8k_with_a_note(train, target):
+    backend = CountingBackend(8192)
+    b = PromptBuilder("C", "raw", examples=train)
+    full = backend.count_messages(b.build(target))
+    assert full > 8192  # the paper's prompt does not fit a small model
+    p = b.fit(target, backend, max_tokens=400)
+    assert p.tokens <= 8192 - 400
+    assert len(p.notes) == 1 and "8192-token context window" in p.notes[0]
+    assert "examples" in p.notes[0]
+    assert "index p_1 p_2 p_3" in p.messages[1]["content"]  # the series itself stays raw
+    assert p.plan.series_step == 1  # reduced last, so not needed here
+
+
+def test_large_window_keeps_everything_without_notes(train, target):
+    p = PromptBuilder("C", "raw", examples=train).fit(target, CountingBackend(200_000), 400)
+    assert p.notes == [] and "Example 25: twist" in p.messages[0]["content"]
+
+
+def test_series_is_reduced_last_and_failure_is_clear(target):
+    p = PromptBuilder("A", "raw").fit(target, CountingBackend(2500), 400)
+    assert p.plan.series_step > 1 and "series decimated" in p.notes[0]
+    with pytest.raises(PicksegError, match="does not fit the context window"):
+        PromptBuilder("A", "raw").fit(target, CountingBackend(800), 400)
+
+
+def test_prompt_dir_overrides_a_template(tmp_path, target):
+    (tmp_path / "role.md").write_text("You are a careful orchard robot. {unknown} stays.\n")
+    b = PromptBuilder("A", "summary", templates=Templates(tmp_path))
+    system = b.build(target)[0]["content"]
+    assert system.startswith("You are a careful orchard robot. {unknown} stays.")
+    assert "Rules:" in system  # the other templates come from the package
+    with pytest.raises(PicksegError, match="not a directory"):
+        Templates(tmp_path / "missing")

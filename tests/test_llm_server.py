@@ -1,0 +1,281 @@
+"""The LLM segmenter against a real OpenAI-compatible HTTP server on 127.0.0.1.
+
+The server is http.server from the standard library, started here: it answers
+/v1/chat/completions from a script of replies and records every request it receives.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+import numpy as np
+import pytest
+
+from pickseg.errors import PicksegError
+from pickseg.segmenters.base import Example
+from pickseg.segmenters.llm import LLMSegmenter
+from pickseg.segmenters.llm.backends import make_backend
+from pickseg.types import LABELS, Motion, Segment, Segmentation
+
+TABLE_I_PULL = "Translation along x-axis, without significant rotation"
+
+
+def completion(text: str) -> dict:
+    return {"id": "x", "object": "chat.completion", "created": 0, "model": "test-model",
+            "choices": [{"index": 0, "finish_reason": "stop",
+                         "message": {"role": "assistant", "content": text}}],
+            "usage": {"prompt_tokens": 100, "completion_tokens": 20, "total_tokens": 120}}
+
+
+class FakeServer:
+    """Scripted replies: each item is (status, body, headers, delay_s); the last one repeats."""
+
+    def __init__(self):
+        self.script: list[tuple] = []
+        self.requests: list[dict] = []
+        server = self
+
+        class Handler(BaseHTTPRequestHandler):
+            def log_message(self, *a):
+                pass
+
+            def do_POST(self):
+                body = self.rfile.read(int(self.headers.get("Content-Length", 0)))
+                server.requests.append({"path": self.path, "headers": {k.lower(): v for k, v in self.headers.items()},
+                                        "json": json.loads(body)})
+                status, payload, headers, delay = (server.script.pop(0) if len(server.script) > 1
+                                                   else server.script[0])
+                if delay:
+                    time.sleep(delay)
+                data = payload if isinstance(payload, bytes) else json.dumps(payload).encode()
+                try:
+                    self.send_response(status)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(data)))
+                    for k, v in (headers or {}).items():
+                        self.send_header(k, v)
+                    self.end_headers()
+                    self.wfile.write(data)
+                except (BrokenPipeError, ConnectionResetError):
+                    pass
+
+        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
+        self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
+        self.thread.start()
+
+    def reply(self, text, status=200, headers=None, delay=0.0, raw: bytes | None = None):
+        self.script.append((status, raw if raw is not None else completion(text), headers, delay))
+        return self
+
+    def error(self, status, headers=None, message="busy"):
+        self.script.append((status, {"error": {"message": message}}, headers, 0.0))
+        return self
+
+    def close(self):
+        self.httpd.shutdown()
+        self.httpd.server_close()
+
+
+@pytest.fixture
+def server():
+    s = FakeServer()
+    yield s
+    s.close()
+
+
+@pytest.fixture(autouse=True)
+def home(tmp_path, monkeypatch):
+    monkeypatch.setenv("PICKSEG_HOME", str(tmp_path))
+    monkeypatch.delenv("OPENAI_BASE_URL", raising=False)
+    monkeypatch.setenv("OPENAI_API_KEY", "sk-test-123")
+    return tmp_path
+
+
+def motion_of(label: str, n: int, rng) -> Motion:
+    v = rng.normal(0, 0.002, (n, 3))
+    w = rng.normal(0, 0.01, (n, 3))
+    s = np.sin(np.linspace(0, np.pi, n))
+    axis = {"pull": (0, None), "slide": (1, None), "swing": (1, 2), "tilt": (None, 1),
+            "twist": (None, 0)}[label]
+    if axis[0] is not None:
+        v[:, axis[0]] += 0.15 * s
+    if axis[1] is not None:
+        w[:, axis[1]] += 1.0 * s
+    return Motion(np.arange(n) / 20.0, v, w, 20.0)
+
+
+@pytest.fixture
+def train():
+    rng = np.random.default_rng(1)
+    out = []
+    for label in LABELS:
+        for _ in range(5):
+            m = motion_of(label, int(rng.integers(60, 90)), rng)
+            out.append(Example(m, Segmentation([Segment(label, 0, len(m) - 1)], len(m), 20.0)))
+    return out
+
+
+@pytest.fixture
+def target():
+    rng = np.random.default_rng(2)
+    parts = [motion_of("twist", 63, rng), motion_of("tilt", 50, rng), motion_of("pull", 58, rng)]
+    return Motion(np.arange(171) / 20.0, np.vstack([p.v for p in parts]),
+                  np.vstack([p.w for p in parts]), 20.0)
+
+
+def seg(server, approach="C", train=(), **kw):
+    kw.setdefault("max_retries", 2)
+    s = LLMSegmenter(approach=approach, llm="openai:test-model", base_url=server.url, **kw)
+    return s.fit(train)
+
+
+PAPER = "twist (Index 0–62), tilt (Index 63–112), pull (Index 113–170)"
+
+
+def test_paper_text_reply_becomes_contiguous_segmentation_and_key_is_bearer(server, train, target):
+    server.reply("Here is the segmentation:\n" + PAPER + "\nHope this helps.")
+    out = seg(server, "C", train).predict(target)
+    assert [(s.label, s.start, s.end) for s in out.segments] == [
+        ("twist", 0, 62), ("tilt", 63, 112), ("pull", 113, 170)]
+    assert out.method == "llm:C:openai:test-model"
+    req = server.requests[0]
+    assert req["path"] == "/v1/chat/completions"
+    assert req["headers"]["authorization"] == "Bearer sk-test-123"
+    assert req["json"]["model"] == "test-model"
+    assert req["json"]["response_format"]["type"] == "json_schema"
+
+
+def test_json_reply_with_defects_is_repaired_and_reported(server, train, target):
+    server.reply(json.dumps({"segments": [{"label": "pull", "start": 120, "end": 400},
+                                          {"label": "twist", "start": 0, "end": 60}]}))
+    out = seg(server, "C", train).predict(target)
+    assert [(s.label, s.start, s.end) for s in out.segments] == [("twist", 0, 119), ("pull", 120, 170)]
+    assert any("clipped pull" in n for n in out.notes)
+    assert any("sorted" in n for n in out.notes)
+    assert any("closed the gap 61–119" in n for n in out.notes)
+
+
+@pytest.mark.parametrize("approach, explains, examples", [
+    ("A", True, False), ("B", False, True), ("C", True, True)])
+def test_request_content_per_approach(server, train, target, approach, explains, examples):
+    server.reply(PAPER)
+    seg(server, approach, train).predict(target)
+    msgs = server.requests[0]["json"]["messages"]
+    system = msgs[0]["content"]
+    assert (TABLE_I_PULL in system) is explains
+    assert ("Example 1: pull" in system) is examples
+    assert ("Example 25: twist" in system) is examples
+    assert msgs[-1]["role"] == "user" and "indices 0 to 170" in msgs[-1]["content"]
+
+
+def test_429_with_retry_after_is_retried(server, target):
+    server.error(429, {"Retry-After": "1"}).reply(PAPER)
+    t0 = time.perf_counter()
+    out = seg(server, "A").predict(target)
+    assert time.perf_counter() - t0 >= 0.95  # waited as the server asked
+    assert len(server.requests) == 2 and out.labels == ["twist", "tilt", "pull"]
+
+
+def test_500_is_retried_with_backoff_then_gives_up(server, target):
+    server.error(500).reply(PAPER)
+    backend = make_backend("openai:test-model", server.url, max_retries=2, backoff_s=0.01)
+    assert backend.complete([{"role": "user", "content": "hi"}]).text == PAPER
+    assert len(server.requests) == 2
+    server.script[:] = [(503, {"error": {"message": "down"}}, None, 0.0)]
+    with pytest.raises(PicksegError, match="HTTP 503 after 3 attempt"):
+        backend.complete([{"role": "user", "content": "hi"}])
+    assert len(server.requests) == 5
+
+
+def test_timeout_is_retried(server):
+    server.reply(PAPER, delay=1.5).reply(PAPER)
+    backend = make_backend("openai:test-model", server.url, timeout=0.4, max_retries=1, backoff_s=0.01)
+    assert backend.complete([{"role": "user", "content": "hi"}]).text == PAPER
+    server.script[:] = [(200, completion(PAPER), None, 1.5)]
+    with pytest.raises(PicksegError, match="timed out"):
+        backend.complete([{"role": "user", "content": "hi"}])
+
+
+def test_malformed_json_body_fails_cleanly(server):
+    server.reply("", raw=b"{this is not json")
+    backend = make_backend("openai:test-model", server.url, max_retries=1, backoff_s=0.01)
+    with pytest.raises(PicksegError, match="malformed"):
+        backend.complete([{"role": "user", "content": "hi"}])
+    assert len(server.requests) == 2
+
+
+def test_server_without_json_schema_falls_back_to_text(server, target):
+    server.error(400, message="response_format json_schema is not supported").reply(PAPER)
+    out = seg(server, "A").predict(target)
+    assert "response_format" in server.requests[0]["json"]
+    assert "response_format" not in server.requests[1]["json"]
+    assert out.n_samples == 171
+
+
+def test_invalid_answer_is_asked_again_then_fails(server, target):
+    server.reply("I cannot tell.").reply(PAPER)
+    out = seg(server, "A").predict(target)
+    assert out.labels == ["twist", "tilt", "pull"]
+    retry = server.requests[1]["json"]["messages"]
+    assert retry[-2] == {"role": "assistant", "content": "I cannot tell."}
+    assert "not a valid segmentation" in retry[-1]["content"]
+    server.script[:] = [(200, completion("push (Index 0–170)"), None, 0.0)]
+    with pytest.raises(PicksegError, match="unknown label.*'push'"):
+        seg(server, "A", no_cache=True).predict(target)
+
+
+def test_log_answers_identical_request_without_http(server, target, home):
+    server.reply(PAPER)
+    first = seg(server, "A").predict(target)
+    assert len(server.requests) == 1
+    s2 = seg(server, "A")
+    second = s2.predict(target)
+    assert len(server.requests) == 1  # answered from the log
+    assert second.segments == first.segments and s2.usage_["cached"] == 1
+    seg(server, "A", no_cache=True).predict(target)
+    assert len(server.requests) == 2
+    from pickseg.segmenters.llm.log import CallLog
+
+    calls = CallLog(home / "llm-log.sqlite3").recent(10)
+    assert [c.cached for c in calls] == [False, True, False]
+    assert calls[-1].prompt_tokens == 100 and TABLE_I_PULL in calls[-1].messages[0]["content"]
+
+
+def test_predict_many_keeps_order_with_concurrency(server, train):
+    server.reply(PAPER)
+    rng = np.random.default_rng(5)
+    motions = [motion_of(lab, n, rng) for lab, n in [("pull", 171), ("twist", 180), ("tilt", 200)]]
+    outs = seg(server, "A", concurrency=3).predict_many(motions)
+    assert [o.n_samples for o in outs] == [171, 180, 200]
+    assert all(o.segments[-1].end == o.n_samples - 1 for o in outs)
+    assert len(server.requests) == 3
+
+
+def test_base_url_from_environment(server, monkeypatch, target):
+    monkeypatch.setenv("OPENAI_BASE_URL", server.url)
+    server.reply(PAPER)
+    out = LLMSegmenter(approach="A", llm="openai:test-model").predict(target)
+    assert out.labels == ["twist", "tilt", "pull"] and len(server.requests) == 1
+
+
+def test_feedback_protocol_corrects_validation_and_scores_the_rest(server, train, target):
+    from functools import partial
+
+    from pickseg.segmenters.llm.protocol import feedback_protocol
+
+    server.reply(PAPER)
+    truth = Segmentation([Segment("twist", 0, 80), Segment("pull", 81, 170)], 171, 20.0)
+    tests = [(f"seq_{i:02d}.mat", target, truth) for i in range(1, 7)]
+    make = partial(LLMSegmenter, llm="openai:test-model", base_url=server.url, no_cache=True)
+    preds = feedback_protocol(make, train, tests)
+    assert sorted(preds) == ["seq_02.mat", "seq_03.mat", "seq_04.mat", "seq_06.mat"]
+    assert all(p.method == "llm:feedback:openai:test-model" for p in preds.values())
+    first, last = server.requests[0]["json"]["messages"][0]["content"], server.requests[-1]["json"]["messages"][0]["content"]
+    assert "Your past mistakes" not in first  # validation runs are approach C
+    assert last.count("Your answer: " + PAPER) == 2  # seq_01 and seq_05 corrected
+    assert "Correct answer: twist (Index 0–80), pull (Index 81–170)" in last
+    assert len(server.requests) == 6
