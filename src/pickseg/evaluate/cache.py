@@ -1,0 +1,68 @@
+"""Resumable predictions: ``OUT/predictions/<method-label>/<NAME>.json``.
+
+Each file is the CONTRACTS §3 object plus a ``cache`` key recording what produced it (method,
+parameters, preprocessing). A file made with other settings, or for a grid of another length,
+is not reused, so changing ``--rate`` or a parameter never mixes stale answers into a score.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..types import Segment, Segmentation
+
+_SECRET_HINTS = ("key", "secret", "password", "token")
+
+
+def public_params(params: dict) -> dict:
+    """Parameters fit to write to disk and compare: secrets (API keys) are left out."""
+    return {k: v for k, v in sorted(params.items())
+            if not any(h in k.lower() for h in _SECRET_HINTS)}
+
+
+def segmentation_from_dict(d: dict) -> Segmentation:
+    """Inverse of :meth:`Segmentation.to_dict` (raises ValueError/KeyError on a bad object)."""
+    segs = [Segment(s["label"], int(s["start"]), int(s["end"]), s.get("confidence"))
+            for s in d["segments"]]
+    return Segmentation(segs, int(d["n_samples"]), float(d["rate_hz"]), d.get("method", ""),
+                        d.get("recording", ""), list(d.get("notes", [])))
+
+
+class PredictionCache:
+    """One method's cached predictions; ``fingerprint`` says what produced them."""
+
+    def __init__(self, folder: Path, fingerprint: dict) -> None:
+        self.folder = Path(folder)
+        self.fingerprint = json.loads(json.dumps(fingerprint, sort_keys=True, default=str))
+
+    def path(self, name: str) -> Path:
+        return self.folder / f"{name}.json"
+
+    def get(self, name: str, n_samples: int, digest: str = "") -> tuple[Segmentation, dict] | None:
+        """The cached prediction and its run info, or None when absent, stale or unreadable.
+
+        Stale: made with another fingerprint, from other recording bytes (``digest``), or
+        for a grid of another length.
+        """
+        try:
+            d = json.loads(self.path(name).read_text())
+            meta = d.get("cache", {})
+            if meta.get("fingerprint") != self.fingerprint or meta.get("digest", "") != digest:
+                return None
+            seg = segmentation_from_dict(d)
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+        if seg.n_samples != n_samples:
+            return None
+        return seg, {k: v for k, v in meta.items() if k not in ("fingerprint", "digest")}
+
+    def put(self, name: str, seg: Segmentation, info: dict, digest: str = "") -> Path:
+        from ..io import atomic_write_text
+
+        d = seg.to_dict()
+        d["cache"] = {"fingerprint": self.fingerprint, "digest": digest, **info}
+        self.folder.mkdir(parents=True, exist_ok=True)
+        path = self.path(name)
+        atomic_write_text(path, json.dumps(d, indent=1, default=str) + "\n")
+        return path

@@ -1,0 +1,277 @@
+"""Run methods over a dataset's test recordings, score them, and write the results.
+
+Per method: fit once on the ``train/`` examples, predict each test recording (cached, so a
+re-run resumes where it stopped), score each prediction against its sidecar. The LLM feedback
+approach instead runs :func:`pickseg.segmenters.llm.protocol.feedback_protocol`, which
+corrects the model on validation recordings and predicts the rest, so it is scored over fewer
+recordings (43 segments in the paper). A recording that fails is reported and skipped; the
+others are still scored.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Callable, Sequence
+
+from ..errors import PicksegError
+from ..segmenters.base import Example, Segmenter
+from ..types import Segmentation
+from .cache import PredictionCache, public_params
+from .data import Case, InputOptions, load_case, load_examples, training_digest
+from .methods import MethodSpec
+from .predict import checked, error_text, predict_cases, progress_bar, usage_of
+
+# The paper's starred sequences (Table II): the five the feedback approach learns from.
+PAPER_VALIDATION: tuple[int, ...] = (1, 5, 10, 14, 16)
+
+
+@dataclass
+class Failure:
+    method: str  # a method label, or "*" when the recording could not be loaded at all
+    recording: str
+    error: str
+
+
+@dataclass
+class MethodRun:
+    """One method's predictions (by case name), their run info, and the fitted usage."""
+
+    spec: MethodSpec
+    predictions: dict[str, Segmentation] = field(default_factory=dict)
+    info: dict[str, dict] = field(default_factory=dict)
+    computed: int = 0  # predictions made in this run (the rest came from the cache)
+
+
+@dataclass
+class EvaluationResult:
+    dataset: Path
+    out_dir: Path
+    methods: list[MethodSpec]
+    cases: list[Case]
+    runs: dict[str, MethodRun]
+    scores: dict[str, dict[str, dict]]  # label → case name → metrics.score()
+    summaries: dict[str, dict]  # label → metrics.summarize() (+ usage)
+    failures: list[Failure]
+    validation: list[str]
+    options: InputOptions
+    files: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+
+def resolve_validation(cases: Sequence[Case], validation: Sequence[str | int] | None) -> list[str]:
+    """Validation names from names/stems or 1-based sequence numbers (default: the paper's)."""
+    names = [c.name for c in cases]
+    if validation is None:  # the paper's starred sequences: by name (seq_01 …), else by position
+        picked = [f"seq_{i:02d}" for i in PAPER_VALIDATION if f"seq_{i:02d}" in names]
+        picked = picked or [names[i - 1] for i in PAPER_VALIDATION if i <= len(names)]
+        return picked if len(picked) < len(names) else picked[:-1]  # leave one to score
+    out = []
+    for v in validation:
+        s = str(v).strip()
+        if s.isdigit() and s not in names:
+            i = int(s)
+            if not 1 <= i <= len(names):
+                raise PicksegError(None, f"validation sequence {i} is out of range 1..{len(names)}")
+            out.append(names[i - 1])
+        elif Path(s).stem in names:
+            out.append(Path(s).stem)
+        else:
+            raise PicksegError(None, f"validation recording {s!r} is not among the test recordings")
+    return list(dict.fromkeys(out))
+
+
+def _make(spec: MethodSpec) -> Callable[..., Segmenter]:
+    """A factory for the spec's segmenter, tried once so a bad name or parameter fails early."""
+    from ..segmenters import get_segmenter
+
+    try:
+        get_segmenter(spec.name, **spec.params)
+    except (ValueError, TypeError) as exc:
+        raise PicksegError(None, f"method {spec.label}: {exc}") from None
+    return partial(get_segmenter, spec.name, **spec.params)
+
+
+def run_method(
+    spec: MethodSpec, train: list[Example], cases: list[Case], out_dir: Path, options: InputOptions,
+    jobs: int = 1, force: bool = False, progress: bool = True, validation: Sequence[str] = (),
+    train_digest: str = "",
+) -> tuple[MethodRun, list[Failure]]:
+    """Predict every case with one method, reusing cached predictions unless ``force``.
+
+    The cache key holds the method, its parameters, the preprocessing and ``train_digest``, so
+    new training data or settings recompute rather than reuse.
+    """
+    cache = PredictionCache(out_dir / "predictions" / spec.label, {
+        "method": spec.name, "params": public_params(spec.params), "input": options.to_dict(),
+        "train": train_digest, "validation": list(validation) if spec.is_feedback else None})
+    run, failures = MethodRun(spec), []
+    targets = [c for c in cases if not (spec.is_feedback and c.name in validation)]
+    todo = []
+    for case in targets:
+        hit = None if force else cache.get(case.name, len(case.motion), case.digest)
+        if hit is None:
+            todo.append(case)
+        else:
+            run.predictions[case.name], run.info[case.name] = hit
+    if todo and spec.is_feedback:
+        todo = targets  # the protocol runs over the whole test set at once
+    if not todo:
+        return run, failures
+
+    if spec.is_feedback:
+        results = _run_feedback(spec, train, cases, validation)
+    else:
+        with progress_bar(len(todo), spec.label, progress) as bar:
+            try:
+                seg = _make(spec)().fit(train)
+            except PicksegError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - a method that cannot fit fails its cases
+                results = {c.name: (None, f"fit failed: {error_text(exc)}") for c in todo}
+            else:
+                results = predict_cases(seg, todo, jobs, bar)
+
+    for case in todo:
+        pred, info = results.get(case.name, (None, "no prediction returned"))
+        if pred is None:
+            failures.append(Failure(spec.label, case.name, info))
+            continue
+        pred.method, pred.recording = spec.label, case.path.name
+        cache.put(case.name, pred, info, case.digest)
+        run.predictions[case.name], run.info[case.name] = pred, info
+        run.computed += 1
+    return run, failures
+
+
+def _run_feedback(spec: MethodSpec, train: list[Example], cases: list[Case],
+                  validation: Sequence[str]) -> dict[str, tuple]:
+    """The paper's feedback protocol: corrections on ``validation``, predictions for the rest."""
+    try:
+        from ..segmenters.llm.protocol import feedback_protocol
+    except ImportError as exc:
+        raise PicksegError(None, f"the feedback approach is unavailable ({exc})") from None
+    build, made = _make(spec), []
+
+    def make(**kw):  # the protocol passes approach= and corrections=; keep each for its usage
+        made.append(build(**kw))
+        return made[-1]
+
+    tests = [(c.name, c.motion, c.truth) for c in cases]
+    t0 = time.perf_counter()
+    try:
+        preds = dict(feedback_protocol(make, train, tests, validation=tuple(validation)))
+    except PicksegError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - report against every recording it should predict
+        return {c.name: (None, f"feedback protocol failed: {error_text(exc)}")
+                for c in cases if c.name not in validation}
+    n = max(1, len(preds))
+    info: dict = {"elapsed_s": round((time.perf_counter() - t0) / n, 4), "protocol": "feedback",
+                  "validation": list(validation)}
+    usage: dict[str, float] = {}
+    for seg in made:  # corrections on validation included: the protocol's whole cost
+        for k, v in (usage_of(seg) or {}).items():
+            usage[k] = usage.get(k, 0) + v
+    if usage:
+        info["usage"] = {k: v / n for k, v in usage.items()}
+    by_stem = {c.name: c for c in cases}
+    results = {}
+    for name, pred in preds.items():
+        stem = Path(name).name.split(".")[0]
+        case = by_stem.get(stem)
+        if case is None:
+            continue
+        try:
+            results[stem] = (checked(pred, case), dict(info))
+        except (TypeError, ValueError) as exc:
+            results[stem] = (None, error_text(exc))
+    return results
+
+
+def evaluate_dataset(
+    dataset_dir: str | Path,
+    methods: list[MethodSpec],
+    out_dir: str | Path | None = None,
+    jobs: int = 1,
+    force: bool = False,
+    progress: bool = True,
+    plots: bool = True,
+    validation: Sequence[str | int] | None = None,
+    input: str = "auto",
+    rate_hz: float = 20.0,
+    sigma_s: float = 0.1,
+    frame: str | None = None,
+) -> EvaluationResult:
+    """Evaluate ``methods`` on ``dataset_dir``; writes metrics.json, report.md and plots.
+
+    ``out_dir`` defaults to ``DATASET/eval``. Check :attr:`EvaluationResult.failures`: the
+    command line exits non-zero when any recording failed.
+    """
+    from .. import io
+    from ..metrics import score, summarize
+    from .report import write_outputs
+
+    dataset_dir = Path(dataset_dir)
+    if not methods:
+        raise PicksegError(None, "no methods to evaluate")
+    out_dir = Path(out_dir) if out_dir is not None else dataset_dir / "eval"
+    options = InputOptions(input, rate_hz, sigma_s, frame)
+    ds = io.load_dataset(dataset_dir)
+    if not ds.test:
+        raise PicksegError(dataset_dir, "no test recordings to evaluate")
+    train = load_examples(list(ds.train), options)
+    train_digest = training_digest(train)
+
+    cases, failures = [], []
+    for path in ds.test:
+        try:
+            cases.append(load_case(Path(path), options))
+        except PicksegError as exc:
+            failures.append(Failure("*", Path(path).stem, exc.message))
+    stems = [c.name for c in cases]
+    if len(set(stems)) < len(stems):
+        dup = next(n for n in stems if stems.count(n) > 1)
+        raise PicksegError(dataset_dir, f"two test recordings are both named {dup!r} (predictions "
+                                        "and plots are keyed by name): rename one")
+    if not cases:
+        first = failures[0]
+        more = f" (and {len(failures) - 1} more)" if len(failures) > 1 else ""
+        raise PicksegError(dataset_dir, f"none of its {len(failures)} test recordings can be scored; "
+                                        f"{first.recording}: {first.error}{more}. evaluate needs "
+                                        "NAME.labels.json sidecars; 'pickseg segment' needs none")
+    valid = resolve_validation(cases, validation) if any(m.is_feedback for m in methods) else []
+
+    runs, scores, summaries = {}, {}, {}
+    for spec in methods:
+        run, fails = run_method(spec, train, cases, out_dir, options, jobs, force, progress, valid,
+                                 train_digest)
+        failures += fails
+        runs[spec.label], scores[spec.label] = run, {}
+        for case in cases:
+            pred = run.predictions.get(case.name)
+            if pred is None:
+                continue
+            try:
+                scores[spec.label][case.name] = score(case.truth, pred)
+            except ValueError as exc:
+                failures.append(Failure(spec.label, case.name, f"cannot score: {exc}"))
+        summaries[spec.label] = summarize(scores[spec.label].values())
+        summaries[spec.label]["usage"] = _total_usage(run)
+    result = EvaluationResult(dataset_dir, out_dir, methods, cases, runs, scores, summaries,
+                              failures, valid, options)
+    write_outputs(result, plots=plots)
+    return result
+
+
+def _total_usage(run: MethodRun) -> dict | None:
+    totals: dict[str, float] = {}
+    for info in run.info.values():
+        for k, v in (info.get("usage") or {}).items():
+            totals[k] = totals.get(k, 0) + v
+    return totals or None
