@@ -19,6 +19,7 @@ from .base import Example, Segmenter
 from .decode import decode_free, decode_sequence, runs
 from .examples import ExamplesSegmenter
 from .instructions import parse_instruction
+from .rules import REFERENCE_RATE_HZ
 from .refine import forced_split, refine_onsets, segment_confidence
 
 
@@ -82,7 +83,7 @@ class GuidedSegmenter(Segmenter):
         base = self.base_
         post, f = base.posterior(motion)
         weight = f.activity
-        loglik = base.gain * weight[:, None] * np.log(post)
+        loglik = base.gain * (REFERENCE_RATE_HZ / motion.rate_hz) * weight[:, None] * np.log(post)
         min_len = max(1, int(round(base.min_duration_s * motion.rate_hz)))
         seq = [LABEL_INDEX[s] for s in self.sequence_]
         if len(motion) < len(seq):

@@ -54,13 +54,22 @@ def refine_onsets(
     max_shift = int(round(max_shift_s * rate))
     starts = [s[1] for s in segs]
     cls_of = (lambda x: x) if classes is None else (lambda x: classes[x])
+    chans: dict[int, np.ndarray] = {}
+    floors: dict[int, float] = {}
+
+    def chan(c: int) -> np.ndarray:  # each class's channel and resting level once: linear cost
+        if c not in chans:
+            chans[c] = channel(motion, c)
+            floors[c] = float(np.percentile(chans[c], 10))
+        return chans[c]
+
     for i in range(1, len(segs)):
         c_prev, a_prev, _ = segs[i - 1]
         c, a, b = segs[i]
         c_prev, c = cls_of(c_prev), cls_of(c)
         a_prev = starts[i - 1]
-        e = channel(motion, c)
-        e_prev = channel(motion, c_prev)
+        e = chan(c)
+        e_prev = chan(c_prev)
         peak = a + _first_strong(e[a : b + 1])
         prev_peak = a_prev + _last_strong(e_prev[a_prev:a]) if a > a_prev else a_prev
         lo = max(prev_peak + 1, a_prev + min_len, a - max_shift)
@@ -70,7 +79,7 @@ def refine_onsets(
         if c == c_prev:
             continue
         # never below the channel's resting level: tremor and noise are not an onset
-        level = max(threshold * e[peak], noise_factor * float(np.percentile(e, 10)))
+        level = max(threshold * e[peak], noise_factor * floors[c])
         below = np.flatnonzero(e[lo:hi + 1] < level)
         if below.size == 0:
             continue  # the channel never rests between the two: keep the decoder's boundary

@@ -17,6 +17,7 @@ from .features import FeatureConfig, Frames, frame_features
 from .refine import refine_onsets, segment_confidence, split_repeats
 
 _IDX = {n: i for i, n in enumerate(LABELS)}
+REFERENCE_RATE_HZ = 20.0  # the paper's rate: gains and penalties are tuned at it
 
 
 def rules_posterior(f: Frames, rot_threshold: float = 0.2, rot_softness: float = 0.05) -> np.ndarray:
@@ -81,7 +82,8 @@ def decode_posterior(seg: Segmenter, motion: Motion, post: np.ndarray, f: Frames
     """Shared back half of the per-frame methods: weight, decode, refine, split, package."""
     min_len = max(1, int(round(seg.min_duration_s * motion.rate_hz)))
     weight = f.activity
-    loglik = seg.gain * weight[:, None] * np.log(post)
+    # evidence per second, not per frame, so the output rate does not change the answer
+    loglik = seg.gain * (REFERENCE_RATE_HZ / motion.rate_hz) * weight[:, None] * np.log(post)
     labels = decode_free(loglik, min_len, seg.switch_penalty)
     labels = refine_onsets(motion, labels, min_len, seg.onset_threshold)
     segs = split_repeats(motion, labels, f, min_len, min_gap_s=seg.split_gap_s)

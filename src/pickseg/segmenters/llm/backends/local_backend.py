@@ -41,13 +41,17 @@ class LocalBackend(Backend):
         self.seed = int(seed)
         self.n_threads = n_threads
         self._llama = None
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()  # llama.cpp is not thread-safe, nor is its stdout muting
 
     @property
     def model(self) -> str:  # the file's name identifies the model in logs and cache keys
         return self.model_path.name if self.model_path else DEFAULT_GGUF
 
     def _get(self):
+        with self._lock:
+            return self._load()
+
+    def _load(self):
         if self._llama is None:
             try:
                 from llama_cpp import Llama
@@ -64,7 +68,8 @@ class LocalBackend(Backend):
         return self._llama
 
     def count_tokens(self, text: str) -> int:
-        return len(self._get().tokenize(text.encode("utf-8"), add_bos=False, special=True))
+        with self._lock:
+            return len(self._get().tokenize(text.encode("utf-8"), add_bos=False, special=True))
 
     def complete(self, messages, *, schema=None, max_tokens=512, temperature=0.0, seed=0):
         kwargs = dict(messages=messages, max_tokens=max_tokens, temperature=temperature, seed=seed)
