@@ -60,5 +60,6 @@ def parse_frame(spec: str | None, rec: Recording | None = None) -> Frame | None:
         origin, quat = np.asarray(vals[:3]), np.asarray(vals[3:])
     n = float(np.linalg.norm(quat))
     if not np.isfinite(n) or n < 1e-9 or not np.all(np.isfinite(origin)):
-        raise PicksegError(spec, "frame must have a finite origin and a non-zero finite quaternion")
+        where = spec if spec.endswith(".json") else None  # a number list is not a file
+        raise PicksegError(where, "frame must have a finite origin and a non-zero finite quaternion")
     return Frame(origin, quat / n)

@@ -9,6 +9,8 @@ by a rest between the two strokes.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..types import LABELS, Motion
@@ -34,7 +36,7 @@ def channel(motion: Motion, cls: int) -> np.ndarray:
 
 def refine_onsets(
     motion: Motion, labels: np.ndarray, min_len: int, threshold: float = 0.04, max_shift_s: float = 1.5,
-    noise_factor: float = 3.0, classes: list[int] | None = None,
+    noise_factor: float = 3.0, classes: list[int] | None = None, residual: bool = True,
 ) -> np.ndarray:
     """Move each boundary to where the next segment's characteristic movement emerges.
 
@@ -68,8 +70,17 @@ def refine_onsets(
         c, a, b = segs[i]
         c_prev, c = cls_of(c_prev), cls_of(c)
         a_prev = starts[i - 1]
-        e = chan(c)
         e_prev = chan(c_prev)
+        if c != c_prev and residual:
+            # the previous primitive leaks into this one's channel (coupled translation of a
+            # swing or tilt, a misaligned frame): only motion it does not explain marks an onset
+            e = _residual_channel(motion, c, e_prev, a_prev, a)
+            chans[-1] = e
+            floors[-1] = float(np.percentile(e, 10))
+            floor = floors[-1]
+        else:
+            e = chan(c)
+            floor = floors[c]
         peak = a + _first_strong(e[a : b + 1])
         prev_peak = a_prev + _last_strong(e_prev[a_prev:a]) if a > a_prev else a_prev
         lo = max(prev_peak + 1, a_prev + min_len, a - max_shift)
@@ -79,7 +90,7 @@ def refine_onsets(
         if c == c_prev:
             continue
         # never below the channel's resting level: tremor and noise are not an onset
-        level = max(threshold * e[peak], noise_factor * floors[c])
+        level = max(threshold * e[peak], noise_factor * floor)
         below = np.flatnonzero(e[lo:hi + 1] < level)
         if below.size == 0:
             continue  # the channel never rests between the two: keep the decoder's boundary
@@ -90,6 +101,29 @@ def refine_onsets(
     for i, (c, _, _) in enumerate(segs):
         out[bounds[i] : bounds[i + 1]] = c
     return out
+
+
+def _residual_channel(motion: Motion, cls: int, e_prev: np.ndarray, a: int, b: int) -> np.ndarray:
+    """Class ``cls``'s channel once the previous primitive's own direction of motion is removed.
+
+    That direction is the principal axis of the six normalised velocities where the previous
+    primitive moves strongly (its back-and-forth strokes share it); projecting it out of every
+    frame leaves what the next primitive adds.
+    """
+    v, w = np.asarray(motion.v), np.asarray(motion.w)
+    core = np.arange(a, b)
+    if core.size:
+        core = core[e_prev[a:b] >= 0.3 * e_prev[a:b].max(initial=0)]
+    if core.size < 3:
+        return channel(motion, cls)
+    sv = max(float(np.abs(v).max()), 1e-9)
+    sw = max(float(np.abs(w).max()), 1e-9)
+    x = np.hstack([v / sv, w / sw])
+    _, _, vt = np.linalg.svd(x[core], full_matrices=False)
+    u = vt[0]
+    r = x - np.outer(x @ u, u)
+    rm = replace(motion, v=r[:, :3] * sv, w=r[:, 3:] * sw)
+    return channel(rm, cls)
 
 
 def _first_strong(e: np.ndarray, frac: float = 0.8) -> int:

@@ -1,0 +1,99 @@
+"""Ground-truth sidecars ``NAME.labels.json`` (CONTRACTS §2): read, validate, write."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from ..errors import PicksegError
+from ..types import LABELS, Segmentation
+from .atomic import atomic_write_text
+
+SUFFIX = ".labels.json"
+
+
+def labels_path(rec_path: str | Path) -> Path:
+    """``dir/NAME.mat`` → ``dir/NAME.labels.json`` (a sidecar path is returned unchanged)."""
+    rec_path = Path(rec_path)
+    if rec_path.name.endswith(SUFFIX):
+        return rec_path
+    return rec_path.with_name(rec_path.stem + SUFFIX) if rec_path.suffix else rec_path.with_name(rec_path.name + SUFFIX)
+
+
+def read_label_spans(path: str | Path) -> list[tuple[str, float, float]] | None:
+    """The validated (label, start_s, end_s) spans of a sidecar, or None when there is none.
+
+    ``path`` may be the recording or its sidecar.
+    """
+    side = labels_path(path)
+    if not side.exists():
+        return None
+    if side.is_dir():
+        raise PicksegError(side, "is a directory, not a labels file")
+    try:
+        doc = json.loads(side.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise PicksegError(side, f"cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise PicksegError(side, "not a text JSON file") from None
+    except json.JSONDecodeError as exc:
+        raise PicksegError(side, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("segments"), list):
+        raise PicksegError(side, 'expected {"segments": [{"label", "start_s", "end_s"}, …]}')
+    if not doc["segments"]:
+        raise PicksegError(side, "segments is empty")
+    spans = [_span(side, i, s) for i, s in enumerate(doc["segments"])]
+    for i in range(1, len(spans)):
+        if spans[i][1] < spans[i - 1][1]:
+            raise PicksegError(side, f"segment {i} starts at {spans[i][1]} s, before segment {i - 1} "
+                                     f"({spans[i - 1][1]} s): segments must be sorted by time")
+    return spans
+
+
+def read_labels(path: str | Path, n_samples: int, rate_hz: float) -> Segmentation | None:
+    """The sidecar of ``path`` as a Segmentation at ``rate_hz`` over ``n_samples``, or None."""
+    spans = read_label_spans(path)
+    if spans is None:
+        return None
+    rec = Path(path)
+    name = rec.name[: -len(SUFFIX)] if rec.name.endswith(SUFFIX) else rec.name
+    try:
+        return Segmentation.from_times(spans, n_samples, rate_hz, method="truth", recording=name)
+    except ValueError as exc:
+        raise PicksegError(labels_path(path), str(exc)) from None
+
+
+def labels_json(segmentation: Segmentation) -> str:
+    """Sidecar text: each segment ends where the next starts; the last ends at the last sample."""
+    rate, segs = segmentation.rate_hz, segmentation.segments
+    out = []
+    for i, s in enumerate(segs):
+        end = segs[i + 1].start if i + 1 < len(segs) else segmentation.n_samples - 1
+        out.append({"label": s.label, "start_s": round(s.start / rate, 6), "end_s": round(end / rate, 6)})
+    return json.dumps({"segments": out}, indent=1) + "\n"
+
+
+def write_labels(path: str | Path, segmentation: Segmentation) -> Path:
+    """Write the sidecar of ``path`` (a recording or a ``.labels.json``) atomically."""
+    return atomic_write_text(labels_path(path), labels_json(segmentation))
+
+
+def _span(side: Path, i: int, seg: object) -> tuple[str, float, float]:
+    if not isinstance(seg, dict):
+        raise PicksegError(side, f"segment {i} is not an object with label, start_s, end_s")
+    label = seg.get("label")
+    if label not in LABELS:
+        raise PicksegError(side, f"segment {i}: unknown label {label!r} (expected one of {', '.join(LABELS)})")
+    vals = []
+    for key in ("start_s", "end_s"):
+        v = seg.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise PicksegError(side, f"segment {i}: {key} must be a finite number, got {v!r}")
+        vals.append(float(v))
+    start, end = vals
+    if start < 0:
+        raise PicksegError(side, f"segment {i}: start_s {start} is negative")
+    if end < start:
+        raise PicksegError(side, f"segment {i}: end_s {end} is before start_s {start}")
+    return label, start, end

@@ -1,0 +1,92 @@
+"""Entry points: any supported file → Recording, or straight to the Motion segmenters read."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import PicksegError
+from ..types import Motion, Recording
+from .dataset import RECORDING_SUFFIXES
+from .mat import load_mat
+from .npz import load_npz
+from .tables import load_pose_csv, read_table
+from .velocity import read_velocity_csv
+
+INPUT_KINDS = ("auto", "pose", "velocity")
+MAX_PROCESSED_SAMPLES = 5e6
+_POSE_LOADERS = {".mat": load_mat, ".npz": load_npz, ".csv": load_pose_csv}
+
+
+def check_readable(path: str | Path) -> Path:
+    """Refuse a path that is missing, a directory, unreadable or empty, before parsing it."""
+    path = Path(path)
+    if not path.exists():
+        raise PicksegError(path, "no such file")
+    if path.is_dir():
+        raise PicksegError(path, "is a directory, not a recording")
+    if not os.access(path, os.R_OK):
+        raise PicksegError(path, "cannot read (permission denied)")
+    if path.stat().st_size == 0:
+        raise PicksegError(path, "is empty (0 bytes)")
+    return path
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read a pose recording (.mat v5, .csv, .npz), validated and repaired (see ``validate``)."""
+    path = check_readable(path)
+    loader = _POSE_LOADERS.get(path.suffix.lower())
+    if loader is None:
+        raise PicksegError(path, f"unknown file type {path.suffix or '(no extension)'!r} "
+                                 f"(supported: {', '.join(RECORDING_SUFFIXES)})")
+    try:
+        return loader(path)
+    except MemoryError:
+        raise PicksegError(path, "too large to load into memory") from None
+
+
+def load_motion(
+    path: str | Path,
+    input: str = "auto",
+    rate_hz: float = 20.0,
+    sigma_s: float = 0.1,
+    frame=None,
+) -> Motion:
+    """Load ``path`` and return its velocity series at ``rate_hz``.
+
+    ``input``: ``pose`` preprocesses a recording (paper §Pre-processing), ``velocity`` reads the
+    table as is, ``auto`` picks velocity for a CSV whose header names p_1…w_3. ``frame`` is a
+    ``--frame`` spec string (or a :class:`~pickseg.preprocess.Frame`) re-expressing the poses.
+    Repairs made while loading are carried over to ``Motion.repairs``.
+    """
+    from ..preprocess import Frame, parse_frame, preprocess
+
+    if input not in INPUT_KINDS:
+        raise PicksegError(path, f"unknown input kind {input!r} (expected one of {', '.join(INPUT_KINDS)})")
+    path = check_readable(path)
+    table = None
+    if path.suffix.lower() == ".csv" and input != "pose":
+        table = read_table(path)
+        if input == "auto":
+            input = table.kind()
+    elif input == "velocity":
+        raise PicksegError(path, "a velocity table must be a .csv file with columns p_1,p_2,p_3,w_1,w_2,w_3")
+    if input == "velocity":
+        if frame not in (None, "", "fruit", "none"):
+            raise PicksegError(path, "--frame needs poses; a velocity table is already in {F}")
+        return read_velocity_csv(path, rate_hz, table)
+    rec = load_pose_csv(path, table) if table is not None else load_recording(path)
+    if rec.duration * rate_hz > MAX_PROCESSED_SAMPLES:
+        raise PicksegError(path, f"--rate {rate_hz:g} over {rec.duration:.3g} s would give more than "
+                                 f"{MAX_PROCESSED_SAMPLES:.0e} samples")
+    try:
+        fr = frame if isinstance(frame, Frame) or frame is None else parse_frame(frame, rec)
+    except PicksegError as exc:  # a bad --frame spec: still name the recording it was for
+        if exc.path is not None:
+            raise
+        raise PicksegError(path, exc.message) from None
+    motion = preprocess(rec, rate_hz=rate_hz, sigma_s=sigma_s, frame=fr)
+    if len(motion) < 2:
+        raise PicksegError(path, f"at {rate_hz:g} Hz its {rec.duration:.3g} s give only {len(motion)} sample; "
+                                 "use a higher --rate")
+    return motion

@@ -1,0 +1,118 @@
+"""A pure-Python walk of a MATLAB v5 file's element tree, run before ``scipy.io.loadmat``.
+
+scipy's compiled reader trusts the file: a damaged array header (for instance a complex flag
+with no imaginary part) makes it read past its buffer and crash the interpreter with SIGSEGV,
+which no ``except`` can catch (found by the fuzz tests). This walk checks that every element
+fits inside its parent and that the variables we read are plain numeric matrices whose data
+size matches their dimensions, so scipy only ever sees well-formed data for them.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+
+MI_INT8, MI_INT32, MI_UINT32, MI_MATRIX, MI_COMPRESSED = 1, 5, 6, 14, 15
+# element data types that may hold numbers, with their item sizes
+_ITEMSIZE = {1: 1, 2: 1, 3: 2, 4: 2, 5: 4, 6: 4, 7: 4, 9: 8, 12: 8, 13: 8}
+_NUMERIC_CLASSES = range(6, 16)  # mxDOUBLE … mxUINT64
+MAX_DECOMPRESSED = 1 << 30  # a recording is a few MB; refuse zip bombs
+
+
+class MatStructureError(ValueError):
+    """The file's element tree is damaged; the message says where."""
+
+
+def check_mat5(raw: bytes, wanted: tuple[str, ...]) -> None:
+    """Raise :class:`MatStructureError` unless the v5 file in ``raw`` is safe for loadmat."""
+    if len(raw) < 128:
+        raise MatStructureError("file shorter than the 128-byte MAT header")
+    endian = {b"IM": "<", b"MI": ">"}.get(raw[126:128])
+    if endian is None:
+        raise MatStructureError("no MAT v5 endian marker at byte 126")
+    pos = 128
+    while pos < len(raw):
+        if len(raw) - pos < 8:
+            raise MatStructureError(f"truncated element tag at byte {pos}")
+        mdtype, nbytes = struct.unpack_from(endian + "II", raw, pos)
+        body = raw[pos + 8: pos + 8 + nbytes]
+        if len(body) < nbytes:
+            raise MatStructureError(f"element at byte {pos} claims {nbytes} bytes, file ends first")
+        compressed = mdtype == MI_COMPRESSED
+        if compressed:
+            body, mdtype = _inflate(body, endian, pos)
+        if mdtype != MI_MATRIX:
+            raise MatStructureError(f"top-level element at byte {pos} has type {mdtype}, not a matrix")
+        _check_matrix(body, endian, wanted)
+        pos += 8 + nbytes + (0 if compressed else -nbytes % 8)
+
+
+def _inflate(body: bytes, endian: str, pos: int) -> tuple[bytes, int]:
+    d = zlib.decompressobj()
+    try:
+        out = d.decompress(body, MAX_DECOMPRESSED)
+    except zlib.error as exc:
+        raise MatStructureError(f"compressed element at byte {pos}: {exc}") from None
+    if d.unconsumed_tail:
+        raise MatStructureError(f"compressed element at byte {pos} expands beyond {MAX_DECOMPRESSED} bytes")
+    if len(out) < 8:
+        raise MatStructureError(f"compressed element at byte {pos} holds no matrix")
+    mdtype, nbytes = struct.unpack_from(endian + "II", out, 0)
+    if 8 + nbytes > len(out):
+        raise MatStructureError(f"compressed element at byte {pos} is truncated")
+    return out[8: 8 + nbytes], mdtype
+
+
+def _sub_elements(body: bytes, endian: str) -> list[tuple[int, bytes]]:
+    """Split a matrix body into (type, data) sub-elements, small-data-element form included."""
+    out, pos = [], 0
+    while pos < len(body):
+        if len(body) - pos < 8:
+            raise MatStructureError("truncated sub-element tag inside a matrix")
+        word, nbytes = struct.unpack_from(endian + "II", body, pos)
+        if word >> 16:  # small data element: size in the upper half, data in the next 4 bytes
+            mdtype, size = word & 0xFFFF, word >> 16
+            if size > 4:
+                raise MatStructureError("small data element larger than 4 bytes")
+            out.append((mdtype, body[pos + 4: pos + 4 + size]))
+            pos += 8
+            continue
+        if pos + 8 + nbytes > len(body):
+            raise MatStructureError("sub-element runs past the end of its matrix")
+        out.append((word, body[pos + 8: pos + 8 + nbytes]))
+        pos += 8 + nbytes + (-nbytes % 8)
+    return out
+
+
+def _check_matrix(body: bytes, endian: str, wanted: tuple[str, ...]) -> None:
+    if not body:
+        return  # an empty matrix element: scipy reads it as an empty array
+    subs = _sub_elements(body, endian)
+    if len(subs) < 3 or subs[0][0] != MI_UINT32 or len(subs[0][1]) != 8 or subs[1][0] != MI_INT32:
+        raise MatStructureError("matrix header is not array flags, dimensions, name")
+    flags = struct.unpack_from(endian + "I", subs[0][1], 0)[0]
+    dims_raw = subs[1][1]
+    if len(dims_raw) % 4 or len(dims_raw) < 8:
+        raise MatStructureError("matrix dimensions are malformed")
+    dims = np.frombuffer(dims_raw, dtype=endian + "i4")
+    if np.any(dims < 0):
+        raise MatStructureError("matrix has a negative dimension")
+    if subs[2][0] not in (MI_INT8, 2):
+        raise MatStructureError("matrix name is not text")
+    name = subs[2][1].decode("latin-1")
+    if name not in wanted:
+        return
+    mclass, complex_ = flags & 0xFF, bool(flags >> 11 & 1)
+    if mclass not in _NUMERIC_CLASSES:
+        return  # not numeric: the loader refuses it by class without reading its data
+    data = subs[3:]
+    if len(data) != 1 + complex_:
+        raise MatStructureError(f"variable {name} has {len(data)} data parts, its flags promise {1 + complex_}")
+    count = int(np.prod(dims.astype(np.int64)))
+    for mdtype, part in data:
+        size = _ITEMSIZE.get(mdtype)
+        if size is None or len(part) != count * size:
+            raise MatStructureError(f"variable {name}: data does not match its dimensions "
+                                    f"{'×'.join(map(str, dims))}")
