@@ -126,7 +126,7 @@ def _residual_channel(motion: Motion, cls: int, e_prev: np.ndarray, a: int, b: i
     return channel(rm, cls)
 
 
-def _first_strong(e: np.ndarray, frac: float = 0.8) -> int:
+def _first_strong(e: np.ndarray, frac: float = 0.5) -> int:
     """Peak of the first stroke that reaches ``frac`` of the maximum (a back-and-forth primitive's
     later strokes must not hide where it began)."""
     if e.size == 0:
