@@ -31,8 +31,7 @@ def predict_case(seg: Segmenter, case: Case):
     if getattr(seg, "needs_oracle", False):
         return seg.predict(case.motion, len(case.truth.segments))
     if getattr(seg, "name", "") == "guided":
-        seg.sequence = case.truth.labels
-        seg.sequence_ = seg._resolve_sequence()
+        return seg.predict(case.motion, sequence=case.truth.labels)
     return seg.predict(case.motion)
 
 

@@ -171,9 +171,8 @@ def bench_throughput(n: int = 20) -> str:
         for demo in recs:
             motion = preprocess(demo.recording)
             if name == "guided":
-                seg.sequence = [lab for lab, _, _ in demo.truth]
-                seg.sequence_ = seg._resolve_sequence()
-            if getattr(seg, "needs_oracle", False):
+                seg.predict(motion, sequence=[lab for lab, _, _ in demo.truth])
+            elif getattr(seg, "needs_oracle", False):
                 seg.predict(motion, len(demo.truth))
             else:
                 seg.predict(motion)

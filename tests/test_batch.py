@@ -130,3 +130,30 @@ def test_serial_and_parallel_agree(reference, batch, tmp_path):
     assert res.returncode == 0, res.stderr
     ref = _outputs(ref_out)
     assert _outputs(out) == {k: ref[k] for k in _outputs(out)} and len(_outputs(out)) == 4
+
+
+def test_stale_temporaries_of_a_killed_run_are_removed(tmp_path):
+    """A temporary file left by a killed writer disappears at the next run; a fresh one stays."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    from pickseg.synth import generate
+    from pickseg.synth.dataset import write_demo
+
+    rec, truth = generate(["twist", "pull"], seed=1, tier="clean")
+    write_demo(tmp_path / "in" / "a.mat", rec, truth, "mat")
+    out = tmp_path / "out"
+    out.mkdir()
+    stale, fresh = out / ".a.json.x1.tmp", out / ".b.json.x2.tmp"
+    stale.write_text("{")
+    fresh.write_text("{")
+    old = time.time() - 3600
+    os.utime(stale, (old, old))
+    src = Path(__file__).resolve().parents[1] / "src"
+    r = subprocess.run([sys.executable, "-m", "pickseg", "segment", str(tmp_path / "in" / "a.mat"), "--method", "rules",
+                        "--out", str(out)], capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(src)))
+    assert r.returncode == 0, r.stderr
+    assert not stale.exists() and fresh.exists()
+    assert (out / "a.json").exists()

@@ -212,8 +212,7 @@ def test_any_motion_gets_a_contiguous_covering_segmentation(data, method, exampl
     if method == "examples":
         seg = examples_seg
     elif method == "guided":
-        seg = get_segmenter("guided", sequence=["twist", "pull"])
-        seg.base_, seg.sequence_ = examples_seg, ["twist", "pull"]
+        seg = get_segmenter("guided", sequence=["twist", "pull"], base=examples_seg).fit()
         if n < 2:
             with pytest.raises(PicksegError):
                 seg.predict(m)

@@ -156,6 +156,13 @@ class Segmentation:
         return out
 
     @classmethod
+    def from_dict(cls, d: dict) -> "Segmentation":
+        """Inverse of :meth:`to_dict` (raises KeyError/ValueError/TypeError on a bad object)."""
+        segs = [Segment(s["label"], int(s["start"]), int(s["end"]), s.get("confidence")) for s in d["segments"]]
+        return cls(segs, int(d["n_samples"]), float(d["rate_hz"]), d.get("method", ""),
+                   d.get("recording", ""), list(d.get("notes", [])))
+
+    @classmethod
     def from_labels(
         cls, labels: np.ndarray, rate_hz: float, method: str = "", recording: str = "",
         confidence: np.ndarray | None = None,

@@ -50,10 +50,10 @@ def read_segmentation(path: Path, n_samples: int, rate_hz: float):
     import json
 
     from ..errors import PicksegError
-    from ..evaluate.cache import segmentation_from_dict
+    from ..types import Segmentation
 
     try:
-        seg = segmentation_from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
+        seg = Segmentation.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
     except OSError as exc:
         raise PicksegError(path, f"cannot read ({exc.strerror or exc})") from None
     except (ValueError, KeyError, TypeError, AttributeError) as exc:

@@ -95,9 +95,7 @@ def build_segmenter(args: argparse.Namespace):
         base = ExamplesSegmenter.load(args.model)
         if method == "examples":
             return base
-        seg = get_segmenter("guided", **params)
-        seg.base_, seg.sequence_ = base, seg._resolve_sequence()
-        return seg
+        return get_segmenter("guided", **params, base=base).fit()
     try:
         seg = get_segmenter(method, **params)
     except ValueError as exc:
@@ -159,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
         if out_dir.exists() and not out_dir.is_dir():
             raise PicksegError(out_dir, "--out must be a directory")
         out_dir.mkdir(parents=True, exist_ok=True)
+        _remove_stale_temporaries(out_dir)
     todo, skipped = [], 0
     for p in paths:
         if out_dir is not None and not args.force and (out_dir / f"{p.stem}.json").exists():
@@ -181,15 +180,27 @@ def run(args: argparse.Namespace) -> int:
         elif args.format == "json":
             print(json.dumps(doc))
         else:
-            from ..types import Segment, Segmentation
+            from ..types import Segmentation
 
-            seg = Segmentation([Segment(s["label"], s["start"], s["end"]) for s in doc["segments"]],
-                               doc["n_samples"], doc["rate_hz"])
+            seg = Segmentation.from_dict(doc)
             print(f"{path.name}: {seg.to_text()}" if len(paths) > 1 else seg.to_text())
     if out_dir is not None or len(paths) > 1:
         print(f"pickseg: {len(paths)} recording(s): {written if out_dir else len(todo) - len(failures)} segmented, "
               f"{skipped} already done, {len(failures)} failed", file=sys.stderr)
     return 2 if failures else 0
+
+
+def _remove_stale_temporaries(out_dir: Path, older_than_s: float = 60.0) -> None:
+    """Temporary files a killed run left behind (``.NAME.json.*.tmp``); a running one's are young."""
+    import time
+
+    cutoff = time.time() - older_than_s
+    for tmp in out_dir.glob(".*.json.*.tmp"):
+        try:
+            if tmp.stat().st_mtime < cutoff:
+                tmp.unlink()
+        except OSError:
+            pass
 
 
 def _map(segmenter, args, paths: list[Path]):

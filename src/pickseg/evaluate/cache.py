@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..types import Segment, Segmentation
+from ..types import Segmentation
 
 _SECRET_HINTS = ("key", "secret", "password", "token")
 
@@ -19,14 +19,6 @@ def public_params(params: dict) -> dict:
     """Parameters fit to write to disk and compare: secrets (API keys) are left out."""
     return {k: v for k, v in sorted(params.items())
             if not any(h in k.lower() for h in _SECRET_HINTS)}
-
-
-def segmentation_from_dict(d: dict) -> Segmentation:
-    """Inverse of :meth:`Segmentation.to_dict` (raises ValueError/KeyError on a bad object)."""
-    segs = [Segment(s["label"], int(s["start"]), int(s["end"]), s.get("confidence"))
-            for s in d["segments"]]
-    return Segmentation(segs, int(d["n_samples"]), float(d["rate_hz"]), d.get("method", ""),
-                        d.get("recording", ""), list(d.get("notes", [])))
 
 
 class PredictionCache:
@@ -50,7 +42,7 @@ class PredictionCache:
             meta = d.get("cache", {})
             if meta.get("fingerprint") != self.fingerprint or meta.get("digest", "") != digest:
                 return None
-            seg = segmentation_from_dict(d)
+            seg = Segmentation.from_dict(d)
         except (OSError, ValueError, KeyError, TypeError):
             return None
         if seg.n_samples != n_samples:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import PicksegError
 from ..segmenters.base import Example
-from ..types import Motion, Segment, Segmentation
+from ..types import Motion, Segmentation
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS corrections (
@@ -131,6 +131,5 @@ def _correction(row) -> Correction:
     id_, created, recording, rate_hz, blob, correct, answer, approach = row
     velocity = np.load(io.BytesIO(blob), allow_pickle=False)
     d = json.loads(correct)
-    seg = Segmentation([Segment(s["label"], s["start"], s["end"]) for s in d["segments"]],
-                       d["n_samples"], d["rate_hz"], d.get("method", ""), d.get("recording", ""))
+    seg = Segmentation.from_dict(d)
     return Correction(recording, velocity, rate_hz, seg, answer, approach, created, id_)

@@ -36,6 +36,8 @@ class GuidedSegmenter(Segmenter):
     contradiction_per_s: log-likelihood per second by which the free decoding must beat the
         instructed one before the instruction is reported as contradicted by the data.
     examples_params: parameters of the underlying :class:`ExamplesSegmenter`.
+    base: an already fitted :class:`ExamplesSegmenter` (e.g. loaded with ``--model``) to take
+        the evidence from; ``fit`` then only resolves the sequence.
     """
 
     name = "guided"
@@ -48,6 +50,7 @@ class GuidedSegmenter(Segmenter):
         base_url: str | None = None,
         contradiction_per_s: float = 1.0,
         examples_params: dict | None = None,
+        base: ExamplesSegmenter | None = None,
     ) -> None:
         self.instruction = instruction
         self.sequence = sequence
@@ -55,9 +58,13 @@ class GuidedSegmenter(Segmenter):
         self.base_url = base_url
         self.contradiction_per_s = contradiction_per_s
         self.examples_params = examples_params
+        self.base = base
 
     def fit(self, examples: Sequence[Example] = ()) -> "GuidedSegmenter":
-        self.base_ = ExamplesSegmenter(**(self.examples_params or {})).fit(examples)
+        if self.base is not None:
+            self.base_ = self.base
+        else:
+            self.base_ = ExamplesSegmenter(**(self.examples_params or {})).fit(examples)
         self.sequence_ = self._resolve_sequence()
         return self
 
@@ -77,15 +84,21 @@ class GuidedSegmenter(Segmenter):
                 return seq
         return parse_instruction(self.instruction)
 
-    def predict(self, motion: Motion) -> Segmentation:
+    def predict(self, motion: Motion, sequence: Sequence[str] | None = None) -> Segmentation:
+        """Align ``motion`` to the instructed primitives (or to ``sequence``, for this call only)."""
         if not hasattr(self, "base_"):
             self.fit()
         base = self.base_
+        wanted = list(sequence) if sequence is not None else self.sequence_
+        bad = [s for s in wanted if s not in LABEL_INDEX]
+        if bad or not wanted:
+            raise PicksegError(None, f"unknown primitive(s) {', '.join(bad)} (choose from {', '.join(LABELS)})"
+                               if bad else "empty sequence of primitives")
         post, f = base.posterior(motion)
         weight = f.activity
         loglik = base.gain * (REFERENCE_RATE_HZ / motion.rate_hz) * weight[:, None] * np.log(post)
         min_len = max(1, int(round(base.min_duration_s * motion.rate_hz)))
-        seq = [LABEL_INDEX[s] for s in self.sequence_]
+        seq = [LABEL_INDEX[s] for s in wanted]
         if len(motion) < len(seq):
             raise PicksegError(motion.path, f"{len(motion)} samples cannot hold the {len(seq)} instructed primitives")
         positions, _ = decode_sequence(loglik, seq, min_len)
@@ -104,10 +117,10 @@ class GuidedSegmenter(Segmenter):
         self.last_gap_ = gap
         free_labels = [LABELS[c] for c, _, _ in runs(free)]
         duration = len(motion) / motion.rate_hz
-        if gap > self.contradiction_per_s * duration and free_labels != list(self.sequence_):
+        if gap > self.contradiction_per_s * duration and free_labels != wanted:
             free_seg = base.predict(motion)
             result.notes.append(
-                f"the data contradict the instruction: it asks for {', '.join(self.sequence_)}, but the "
+                f"the data contradict the instruction: it asks for {', '.join(wanted)}, but the "
                 f"recording looks like {', '.join(free_seg.labels)} (free segmentation: {free_seg.to_text()}; "
                 f"log-likelihood gap {gap:.1f})"
             )
