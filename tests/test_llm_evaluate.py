@@ -66,6 +66,7 @@ def test_four_approaches_with_the_local_model_then_rerun_makes_no_call(tmp_path)
     report = (out / "report.md").read_text()
     assert "Approach A" in report and "Feedback Approach" in report
     assert (out / "boxplot.png").stat().st_size > 1000
+    assert (out / "boxplot_feedback.png").stat().st_size > 1000  # Fig. 3b
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics["results"]) == {"llm-A", "llm-B", "llm-C", "llm-feedback"}
     # feedback is scored only on the non-validation recording, as in the paper

@@ -140,8 +140,10 @@ def report_markdown(result: "EvaluationResult", plot_files: dict[str, Path]) -> 
         lines += ["## Plots", ""]
         if "boxplot" in plot_files:
             lines += ["![boundary error per method](boxplot.png)", ""]
+        if "boxplot_feedback" in plot_files:
+            lines += ["![boundary error with and without feedback](boxplot_feedback.png)", ""]
         lines += [f"- [{name}]({p.relative_to(result.out_dir).as_posix()})"
-                  for name, p in plot_files.items() if name != "boxplot"]
+                  for name, p in plot_files.items() if not name.startswith("boxplot")]
         lines.append("")
     return "\n".join(lines)
 
@@ -172,6 +174,16 @@ def metrics_dict(result: "EvaluationResult") -> dict:
     }
 
 
+def _feedback_pair(result: "EvaluationResult"):
+    """(approach C or the last other llm approach, feedback), when both were evaluated."""
+    fb = [m for m in result.methods if m.is_feedback]
+    others = [m for m in result.methods if m.name == "llm" and not m.is_feedback]
+    if not fb or not others:
+        return None
+    c = [m for m in others if m.params.get("approach") == "C"]
+    return (c or others)[-1], fb[0]
+
+
 def write_plots(result: "EvaluationResult") -> dict[str, Path]:
     """boxplot.png and one velocity plot per test recording under ``OUT/plots/``."""
     import numpy as np
@@ -182,6 +194,16 @@ def write_plots(result: "EvaluationResult") -> dict[str, Path]:
     errors = {m.title: np.array([e for s in result.scores[m.label].values() for e in s["boundary_errors_s"]])
               for m in result.methods}
     files["boxplot"] = boundary_boxplot(errors, result.out_dir / "boxplot.png")
+    pair = _feedback_pair(result)
+    if pair is not None:  # Fig. 3b: the same recordings with and without feedback
+        without, with_ = pair
+        names = list(result.scores[with_.label])
+        errs = {f"{m.title}\n(without feedback)" if m is without else m.title:
+                np.array([e for n in names if n in result.scores[m.label]
+                          for e in result.scores[m.label][n]["boundary_errors_s"]])
+                for m in (without, with_)}
+        files["boxplot_feedback"] = boundary_boxplot(errs, result.out_dir / "boxplot_feedback.png",
+                                                     title="With and without feedback (same recordings)")
     for case in result.cases:
         preds = {m.label: p for m in result.methods
                  if (p := result.runs[m.label].predictions.get(case.name)) is not None}
