@@ -71,9 +71,16 @@ def specs_from_args(args: argparse.Namespace, default: list[str]):
         llm_params = llm_params_from_args(args)
         llm_params.pop("approach", None)
     try:
-        return expand_methods(list(dict.fromkeys(names)), approaches, llm_params)
+        specs = expand_methods(list(dict.fromkeys(names)), approaches, llm_params)
     except ValueError as exc:
         raise PicksegError(None, str(exc)) from None
+    for spec in specs:
+        if spec.name == "guided":
+            if not args.instruction:
+                raise PicksegError(None, "--method guided needs --instruction TEXT: the sentence that names "
+                                         "the primitives of every test recording (e.g. 'twist it, then pull it')")
+            spec.params["instruction"] = args.instruction
+    return specs
 
 
 def add_parser(sub, name, help_text):
@@ -88,6 +95,8 @@ def add_parser(sub, name, help_text):
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="recordings segmented in parallel processes (default 1; the LLM uses "
                         "its own --concurrency instead)")
+    p.add_argument("--instruction", metavar="TEXT", default=None,
+                   help="guided method: the sentence naming the primitives of every test recording")
     p.add_argument("--force", action="store_true", help="recompute cached predictions")
     p.add_argument("--no-plots", action="store_true", help="skip the figures (faster)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
