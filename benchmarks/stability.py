@@ -16,6 +16,7 @@ boundary moved by more than 0.25 s. ``tests/test_stability.py`` asserts ≥ 80 %
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +27,10 @@ from pickseg.preprocess import preprocess
 from pickseg.preprocess.quaternion import from_axis_angle, qmul
 from pickseg.types import Recording, Segmentation
 
-REAL_DIR = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "csrl-hmu-ur"
+REAL_DIR = next((d for d in (Path(os.environ.get("PICKSEG_SHARED", "/nonexistent")) / "data" / "csrl-hmu-ur",
+                              Path(__file__).resolve().parents[1].parent / "shared" / "data" / "csrl-hmu-ur",
+                              Path("/work/shared/data/csrl-hmu-ur")) if d.is_dir()),
+                Path(__file__).resolve().parents[1].parent / "shared" / "data" / "csrl-hmu-ur")
 PERTURBATIONS = ("noise", "drop", "rate")
 TOLERANCE_S = 0.25
 NOISE_M, NOISE_DEG = 30e-6, 0.017

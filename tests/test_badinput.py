@@ -21,13 +21,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from _paths import REAL_DATA
 from pickseg.errors import PicksegError
 from pickseg.io import load_motion, load_recording, read_labels
 from pickseg.preprocess.quaternion import from_axis_angle
 from pickseg.types import Recording, Segmentation
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-REAL_PONLY = Path("/work/shared/data/csrl-hmu-ur/p-only_test1_demo.mat")
+REAL_PONLY = REAL_DATA / "p-only_test1_demo.mat"
 
 
 def pose(n: int = 1000, rate: float = 500.0) -> tuple[np.ndarray, np.ndarray]:

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import scipy.io
 
+from _paths import REAL_DATA
 from pickseg.errors import PicksegError
 from pickseg.io import (
     Dataset, atomic_write_text, find_recordings, labels_path, load_dataset, load_motion,
@@ -20,7 +21,7 @@ from pickseg.io import (
 from pickseg.preprocess.quaternion import from_axis_angle
 from pickseg.types import Motion, Segment, Segmentation
 
-REAL = Path("/work/shared/data/csrl-hmu-ur")
+REAL = REAL_DATA
 REAL_POSE = sorted(p for p in REAL.glob("*.mat") if not p.name.startswith("p-only"))
 REAL_PONLY = sorted(REAL.glob("p-only_*.mat"))
 SRC = Path(__file__).resolve().parents[1] / "src"

@@ -147,6 +147,7 @@ def test_paper_text_reply_becomes_contiguous_segmentation_and_key_is_bearer(serv
     assert req["headers"]["authorization"] == "Bearer sk-test-123"
     assert req["json"]["model"] == "test-model"
     assert req["json"]["response_format"]["type"] == "json_schema"
+    assert not req["json"].get("stream")  # one plain reply: slow token streams are never asked for
 
 
 def test_json_reply_with_defects_is_repaired_and_reported(server, train, target):
@@ -208,12 +209,115 @@ def test_malformed_json_body_fails_cleanly(server):
     assert len(server.requests) == 2
 
 
-def test_server_without_json_schema_falls_back_to_text(server, target):
-    server.error(400, message="response_format json_schema is not supported").reply(PAPER)
+def test_server_without_json_schema_steps_down_to_json_object_then_text(server, target, home):
+    server.error(400, message="response_format json_schema is not supported")
+    server.error(400, message="response_format json_object is not supported").reply(PAPER)
     out = seg(server, "A").predict(target)
-    assert "response_format" in server.requests[0]["json"]
-    assert "response_format" not in server.requests[1]["json"]
-    assert out.n_samples == 171
+    sent = [r["json"].get("response_format", {}).get("type") for r in server.requests]
+    assert sent == ["json_schema", "json_object", None]
+    assert server.requests[1]["json"]["response_format"]["schema"]["required"] == ["segments"]
+    assert out.n_samples == 171 and len(server.requests) == 3
+    seg(server, "A", no_cache=True, train=()).predict(target)  # a new backend tries again from the top
+    from pickseg.segmenters.llm.log import CallLog
+
+    assert CallLog(home / "llm-log.sqlite3").recent(2)[1].params["sent"]["response_format"] == "text"
+
+
+def test_downgrade_is_remembered_by_the_backend(server):
+    server.error(400, message="Unsupported value: 'response_format.type' json_schema").reply(PAPER)
+    backend = make_backend("openai:test-model", server.url, max_retries=0)
+    schema = {"type": "object"}
+    backend.complete([{"role": "user", "content": "hi"}], schema=schema)
+    backend.complete([{"role": "user", "content": "again"}], schema=schema)
+    assert [r["json"]["response_format"]["type"] for r in server.requests] == [
+        "json_schema", "json_object", "json_object"]
+
+
+def test_llama_cpp_python_style_500_naming_response_format_is_not_retried_as_transient(server, target):
+    # llama-cpp-python's server answers a json_schema response_format with HTTP 500 and this text
+    server.error(500, message="1 validation error: {'loc': ('body', 'response_format', 'type'), "
+                              "'msg': \"Input should be 'text' or 'json_object'\"}").reply(PAPER)
+    t0 = time.perf_counter()
+    out = seg(server, "A").predict(target)
+    assert time.perf_counter() - t0 < 0.9  # no back-off sleep
+    assert [r["json"]["response_format"]["type"] for r in server.requests] == ["json_schema", "json_object"]
+    assert out.labels == ["twist", "tilt", "pull"]
+
+
+def test_server_refusing_seed_is_asked_without_it(server):
+    server.error(400, message="Unrecognized request argument supplied: seed").reply(PAPER)
+    backend = make_backend("openai:test-model", server.url, max_retries=0)
+    reply = backend.complete([{"role": "user", "content": "hi"}], schema={"type": "object"}, seed=7)
+    assert reply.text == PAPER and reply.extra["sent"] == {"response_format": "json_schema", "seed": False}
+    assert server.requests[0]["json"]["seed"] == 7
+    assert "seed" not in server.requests[1]["json"]
+    assert server.requests[1]["json"]["response_format"]["type"] == "json_schema"  # kept
+
+
+def test_server_ignoring_response_format_with_fenced_json_in_prose(server, target):
+    fenced = ("Sure! Looking at the series, here is my answer:\n```json\n"
+              + json.dumps({"segments": [{"label": "twist", "start": 0, "end": 62},
+                                         {"label": "pull", "start": 63, "end": 170}]})
+              + "\n```\nThe twist comes first because w_1 dominates.")
+    server.reply(fenced)
+    out = seg(server, "A").predict(target)
+    assert [(s.label, s.start, s.end) for s in out.segments] == [("twist", 0, 62), ("pull", 63, 170)]
+    assert out.notes == []
+
+
+def test_content_null_with_reasoning_content_is_read(server, target, home):
+    body = completion("")
+    body["choices"][0]["message"] = {"role": "assistant", "content": None,
+                                     "reasoning_content": "Thinking... final: " + PAPER}
+    server.reply("", raw=json.dumps(body).encode())
+    out = seg(server, "A").predict(target)
+    assert out.labels == ["twist", "tilt", "pull"]
+    from pickseg.segmenters.llm.log import CallLog
+
+    call = CallLog(home / "llm-log.sqlite3").recent(1)[0]
+    assert call.params["sent"]["answer_from"] == "reasoning_content" and PAPER in call.response
+
+
+def test_wrong_model_name_is_one_clear_line(server, target):
+    server.error(404, message="The model `gpt-5-nano` does not exist")
+    with pytest.raises(PicksegError) as err:
+        seg(server, "A").predict(target)
+    msg = str(err.value)
+    assert "\n" not in msg and "HTTP 404" in msg and "'test-model'" in msg and "--llm-base-url" in msg
+    assert "does not exist" in msg and len(server.requests) == 1  # not retried
+
+
+def test_401_names_openai_api_key(server, target, monkeypatch):
+    server.script.append((401, {"detail": "Invalid API key"}, None, 0.0))  # FastAPI's shape
+    with pytest.raises(PicksegError, match=r"HTTP 401.*OPENAI_API_KEY was refused.*Invalid API key"):
+        seg(server, "A").predict(target)
+    monkeypatch.delenv("OPENAI_API_KEY")
+    with pytest.raises(PicksegError, match="no key was sent: set OPENAI_API_KEY"):
+        seg(server, "A", no_cache=True).predict(target)
+    assert len(server.requests) == 2
+    assert server.requests[1]["headers"]["authorization"] == "Bearer sk-no-key-required"
+
+
+def test_cli_connection_refused_names_the_base_url(tmp_path, capsys):
+    import socket
+
+    from pickseg.cli import main
+    from pickseg.synth import generate
+    from pickseg.synth.dataset import write_demo
+
+    with socket.socket() as sock:  # a port nobody listens on
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    rec, truth = generate(["twist", "pull"], seed=3, tier="clean")
+    path = tmp_path / "rec.mat"
+    write_demo(path, rec, truth, "mat")
+    url = f"http://127.0.0.1:{port}/v1"
+    rc = main(["segment", str(path), "--method", "llm", "--approach", "A", "--llm", "openai:m",
+               "--llm-base-url", url, "--llm-retries", "0"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert err[0].startswith(f"pickseg: error: {url}: could not connect (connection refused)")
+    assert "--llm-base-url" in err[0] and "Traceback" not in err[0]
 
 
 def test_invalid_answer_is_asked_again_then_fails(server, target):

@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 import scipy.io
 
+from _paths import REAL_DATA
 from pickseg.io import load_motion, load_recording
 from pickseg.preprocess import nadaraya_watson, nadaraya_watson_dense, preprocess
 from pickseg.preprocess.quaternion import from_axis_angle, qmul, to_matrix
 from pickseg.types import Recording
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-REAL = Path("/work/shared/data/csrl-hmu-ur/te122_demo.mat")
+REAL = REAL_DATA / "te122_demo.mat"
 
 
 def test_nadaraya_watson_at_a_point_matches_hand_sum():
