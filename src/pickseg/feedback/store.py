@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PicksegError
+from ..io.sqlite import open_sqlite, pickseg_home
 from ..segmenters.base import Example
 from ..types import Motion, Segmentation
 
@@ -36,8 +37,6 @@ CREATE TABLE IF NOT EXISTS corrections (
 
 
 def default_store_path() -> Path:
-    from ..segmenters.llm.log import pickseg_home
-
     return pickseg_home() / "feedback.sqlite3"
 
 
@@ -87,13 +86,7 @@ class FeedbackStore:
         self.path = Path(path) if path else default_store_path()
 
     def _connect(self) -> sqlite3.Connection:
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            conn = sqlite3.connect(self.path, timeout=30)
-            conn.executescript(SCHEMA)
-        except (sqlite3.Error, OSError) as exc:
-            raise PicksegError(self.path, f"cannot open the feedback store: {exc}") from None
-        return conn
+        return open_sqlite(self.path, SCHEMA, "feedback store")
 
     def add(self, c: Correction) -> int:
         buf = io.BytesIO()

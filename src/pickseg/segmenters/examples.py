@@ -18,10 +18,11 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import PicksegError
-from ..types import LABELS, Motion, Segmentation
-from .base import Example, Segmenter
+from ..types import LABELS, Motion
+from .base import Example
 from .features import FeatureConfig, frame_features
-from .rules import decode_posterior, rules_posterior
+from .frames import FrameSegmenter
+from .rules import rules_posterior
 
 MODEL_FORMAT = "pickseg-examples-model/1"
 
@@ -35,7 +36,7 @@ def _random_rotations(rng: np.random.Generator, n: int, max_deg: float) -> np.nd
     return to_matrix(from_axis_angle(axes, angles))
 
 
-class ExamplesSegmenter(Segmenter):
+class ExamplesSegmenter(FrameSegmenter):
     """Segment by comparing each frame with labelled example frames.
 
     Parameters
@@ -49,7 +50,7 @@ class ExamplesSegmenter(Segmenter):
         learned from: a rest says nothing about which primitive it belongs to.
     feedback_path: a feedback store whose corrections are added to the examples at ``fit``.
     seed: for the augmentation (the same seed gives the same model).
-    Remaining parameters are those of :class:`~pickseg.segmenters.rules.RulesSegmenter`.
+    decoding: the decoding parameters of :class:`~pickseg.segmenters.frames.FrameSegmenter`.
     """
 
     name = "examples"
@@ -64,14 +65,9 @@ class ExamplesSegmenter(Segmenter):
         min_activity: float = 0.2,
         feedback_path: str | Path | None = None,
         seed: int = 0,
-        min_duration_s: float = 0.3,
-        switch_penalty: float = 4.0,
-        rot_threshold: float = 0.13,
-        lever_m: float = 0.1,
-        gain: float = 3.0,
-        onset_threshold: float = 0.04,
-        split_gap_s: float = 0.2,
+        **decoding,
     ) -> None:
+        super().__init__(**decoding)
         self.learned_weight = learned_weight
         self.augment = augment
         self.max_misalignment_deg = max_misalignment_deg
@@ -80,13 +76,6 @@ class ExamplesSegmenter(Segmenter):
         self.min_activity = min_activity
         self.feedback_path = feedback_path
         self.seed = seed
-        self.min_duration_s = min_duration_s
-        self.switch_penalty = switch_penalty
-        self.rot_threshold = rot_threshold
-        self.lever_m = lever_m
-        self.gain = gain
-        self.onset_threshold = onset_threshold
-        self.split_gap_s = split_gap_s
 
     # ------------------------------------------------------------------ learning
     def _config(self) -> FeatureConfig:
@@ -173,10 +162,6 @@ class ExamplesSegmenter(Segmenter):
         logp -= logp.max(1, keepdims=True)
         p = np.exp(logp)
         return p / p.sum(1, keepdims=True), f
-
-    def predict(self, motion: Motion) -> Segmentation:
-        post, f = self.posterior(motion)
-        return decode_posterior(self, motion, post, f, self.name)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | Path) -> None:

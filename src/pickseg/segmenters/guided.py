@@ -19,7 +19,6 @@ from .base import Example, Segmenter
 from .decode import decode_free, decode_sequence, runs
 from .examples import ExamplesSegmenter
 from .instructions import parse_instruction
-from .rules import REFERENCE_RATE_HZ
 from .refine import forced_split, refine_onsets, segment_confidence
 
 
@@ -96,8 +95,8 @@ class GuidedSegmenter(Segmenter):
                                if bad else "empty sequence of primitives")
         post, f = base.posterior(motion)
         weight = f.activity
-        loglik = base.gain * (REFERENCE_RATE_HZ / motion.rate_hz) * weight[:, None] * np.log(post)
-        min_len = max(1, int(round(base.min_duration_s * motion.rate_hz)))
+        loglik = base.loglik(motion, post, f)
+        min_len = base.min_len(motion)
         seq = [LABEL_INDEX[s] for s in wanted]
         if len(motion) < len(seq):
             raise PicksegError(motion.path, f"{len(motion)} samples cannot hold the {len(seq)} instructed primitives")

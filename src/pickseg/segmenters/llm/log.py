@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import sqlite3
 from contextlib import closing
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ...errors import PicksegError
+from ...io.sqlite import open_sqlite, pickseg_home
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS calls (
@@ -42,11 +41,6 @@ CREATE TABLE IF NOT EXISTS calls (
 CREATE INDEX IF NOT EXISTS calls_hash ON calls (request_hash);
 CREATE INDEX IF NOT EXISTS calls_recording ON calls (recording);
 """
-
-
-def pickseg_home() -> Path:
-    """``$PICKSEG_HOME`` or ``~/.pickseg``: where the log and the feedback store live."""
-    return Path(os.environ.get("PICKSEG_HOME") or Path.home() / ".pickseg")
 
 
 def default_log_path() -> Path:
@@ -96,13 +90,7 @@ class CallLog:
         self.path = Path(path) if path else default_log_path()
 
     def _connect(self) -> sqlite3.Connection:
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            conn = sqlite3.connect(self.path, timeout=30)
-            conn.executescript(SCHEMA)
-        except (sqlite3.Error, OSError) as exc:
-            raise PicksegError(self.path, f"cannot open the call log: {exc}") from None
-        return conn
+        return open_sqlite(self.path, SCHEMA, "call log")
 
     def lookup(self, req_hash: str) -> CallRecord | None:
         """The latest successful, non-cached answer to an identical request."""

@@ -170,7 +170,9 @@ class LLMSegmenter(Segmenter):
             log.add(backend=backend.name, model=backend.model, params=params, messages=messages,
                     req_hash=h, response=None, error=str(exc), **meta)
             raise
-        reply.call_id = log.add(backend=backend.name, model=reply.model or backend.model, params=params,
+        sent = reply.extra.get("sent")  # what the server accepted (response_format, seed), as logged
+        reply.call_id = log.add(backend=backend.name, model=reply.model or backend.model,
+                                params={**params, "sent": sent} if sent else params,
                                 messages=messages, req_hash=h, response=reply.text,
                                 prompt_tokens=reply.prompt_tokens,
                                 completion_tokens=reply.completion_tokens,

@@ -1,0 +1,76 @@
+"""The shared back half of the per-frame methods (rules, examples, guided).
+
+A subclass says how likely each primitive is at each frame (:meth:`FrameSegmenter.posterior`);
+this class weighs that evidence by activity, decodes it into segments of plausible duration,
+moves boundaries to onsets and splits repeated primitives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..types import LABELS, Motion, Segment, Segmentation
+from .base import Segmenter
+from .decode import decode_free
+from .features import Frames
+from .refine import refine_onsets, segment_confidence, split_repeats
+
+REFERENCE_RATE_HZ = 20.0  # the paper's rate: gains and penalties are tuned at it
+
+
+class FrameSegmenter(Segmenter):
+    """Base of the methods that score every frame, then decode.
+
+    Parameters
+    ----------
+    min_duration_s: shortest primitive the decoder may produce.
+    switch_penalty: log-likelihood cost of a change of primitive.
+    rot_threshold: share of rotation (ω·lever against linear speed) above which a frame counts
+        as rotating (Table I's "without significant rotation").
+    lever_m: the lever that turns rotation into an equivalent translation speed.
+    gain: weight of the per-frame evidence against the switching cost.
+    onset_threshold: fraction of a primitive's peak that marks its onset.
+    split_gap_s: a rest at least this long splits two identical primitives in a row.
+    """
+
+    def __init__(
+        self,
+        min_duration_s: float = 0.3,
+        switch_penalty: float = 4.0,
+        rot_threshold: float = 0.13,
+        lever_m: float = 0.1,
+        gain: float = 3.0,
+        onset_threshold: float = 0.04,
+        split_gap_s: float = 0.2,
+    ) -> None:
+        self.min_duration_s = min_duration_s
+        self.switch_penalty = switch_penalty
+        self.rot_threshold = rot_threshold
+        self.lever_m = lever_m
+        self.gain = gain
+        self.onset_threshold = onset_threshold
+        self.split_gap_s = split_gap_s
+
+    def posterior(self, motion: Motion) -> tuple[np.ndarray, Frames]:  # pragma: no cover - abstract
+        """P(primitive | frame), (M, 5) in LABELS order, and the frame features."""
+        raise NotImplementedError
+
+    def loglik(self, motion: Motion, post: np.ndarray, f: Frames) -> np.ndarray:
+        """Per-frame evidence: activity-weighted log posterior, per second rather than per frame
+        so that the output rate does not change the answer."""
+        return self.gain * (REFERENCE_RATE_HZ / motion.rate_hz) * f.activity[:, None] * np.log(post)
+
+    def min_len(self, motion: Motion) -> int:
+        return max(1, int(round(self.min_duration_s * motion.rate_hz)))
+
+    def predict(self, motion: Motion) -> Segmentation:
+        post, f = self.posterior(motion)
+        min_len = self.min_len(motion)
+        labels = decode_free(self.loglik(motion, post, f), min_len, self.switch_penalty)
+        labels = refine_onsets(motion, labels, min_len, self.onset_threshold)
+        segs = split_repeats(motion, labels, f, min_len, min_gap_s=self.split_gap_s)
+        conf = segment_confidence(post, segs, f.activity)
+        return Segmentation(
+            [Segment(LABELS[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
+            n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name, recording=motion.name,
+        )
