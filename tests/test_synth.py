@@ -9,7 +9,7 @@ import pytest
 
 from pickseg.errors import PicksegError
 from pickseg.preprocess import preprocess
-from pickseg.preprocess.quaternion import make_continuous, qconj, qmul
+from pickseg.preprocess.quaternion import make_continuous, qmul
 from pickseg.synth import (SAMPLE_HZ, TABLE_II, TIERS, VALIDATION, generate, minjerk,
                            minjerk_rate, random_sequence, simulate)
 from pickseg.synth.kinematics import cumulative_left_product, integrate_pose, quat_exp

@@ -317,13 +317,14 @@ def _drop_mask(n: int, fraction: float, rng: np.random.Generator) -> np.ndarray:
 
 def _sign_flips(q: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, str]:
     """Either a logger that keeps qw ≥ 0 (flips wherever qw crosses 0) or random flips."""
-    if rng.random() < 0.5:
-        return q * np.where(q[:, :1] < 0, -1.0, 1.0), "qw>=0"
     n = len(q)
+    canonical = rng.random() < 0.5
     toggles = np.zeros(n, bool)
     toggles[rng.integers(1, n, size=int(rng.integers(1, 6)))] = True
     sign = np.where(np.cumsum(toggles) % 2 == 1, -1.0, 1.0)
     sign[rng.integers(1, n, size=int(rng.integers(1, 10)))] *= -1.0
+    if canonical:
+        return q * np.where(q[:, :1] < 0, -1.0, 1.0), "qw>=0"
     return q * sign[:, None], "random"
 
 
@@ -349,10 +350,11 @@ def simulate(labels: list[str], rng: np.random.Generator, tier: str | TierSpec =
     env = 0.5 + 0.5 * np.abs(np.sin(2 * np.pi * rng.uniform(0.1, 0.5, 6) * ts[:, None] + rng.uniform(0, 6.3, 6)))
     trem = amp * env * 2 * np.pi * f * np.cos(2 * np.pi * f * ts[:, None] + rng.uniform(0, 6.3, 6))
     v_cmd, w_cmd = v_cmd + trem[:, :3], w_cmd + trem[:, 3:]
-    if tier.drift:
-        sd = np.r_[np.full(3, rng.uniform(5e-4, 2e-3)), np.full(3, rng.uniform(0.2, 0.6) * DEG)]
-        drift = _smooth_noise(len(ts), dt, rng, rng.uniform(0.3, 1.0), sd)
-        v_cmd, w_cmd = v_cmd + drift[:, :3], w_cmd + drift[:, 3:]
+    # every nuisance is drawn whether or not the tier applies it, so switching one off (an
+    # ablation) leaves all other draws of a seed unchanged
+    sd = np.r_[np.full(3, rng.uniform(2e-4, 1e-3)), np.full(3, rng.uniform(0.05, 0.4) * DEG)]
+    drift = float(tier.drift) * _smooth_noise(len(ts), dt, rng, rng.uniform(0.3, 1.0), sd)
+    v_cmd, w_cmd = v_cmd + drift[:, :3], w_cmd + drift[:, 3:]
 
     f_arm, zeta = float(rng.uniform(3.0, 8.0)), float(rng.uniform(*tier.damping))
     v, w = _admittance(v_cmd, dt, f_arm, zeta), _admittance(w_cmd, dt, f_arm, zeta)
@@ -361,11 +363,11 @@ def simulate(labels: list[str], rng: np.random.Generator, tier: str | TierSpec =
     q = _integrate_orientation(0.5 * (w[1:] + w[:-1]), dt, q0 / np.linalg.norm(q0))
 
     # the logger: its own rate and jittered clock, sampling the arm's trajectory
-    rate = float(rate_hz or rng.choice(tier.rates_hz, p=tier.rate_p))
+    drawn_rate = float(rng.choice(tier.rates_hz, p=tier.rate_p))
+    rate = float(rate_hz or drawn_rate)
     n_log = int(math.floor(ts[-1] * rate)) + 1
     stamps = np.arange(n_log) / rate
-    if tier.jitter:
-        stamps[1:-1] += np.clip(rng.normal(0.0, tier.jitter, n_log - 2), -0.4, 0.4) / rate
+    stamps[1:-1] += np.clip(rng.normal(0.0, tier.jitter, n_log - 2), -0.4, 0.4) / rate
     idx = np.clip(stamps * SIM_HZ, 0, len(ts) - 1.000001)
     i0, frac = idx.astype(int), (idx - idx.astype(int))[:, None]
     p_log = p[i0] * (1 - frac) + p[i0 + 1] * frac
@@ -380,15 +382,13 @@ def simulate(labels: list[str], rng: np.random.Generator, tier: str | TierSpec =
     p_log = p_log + rng.normal(0.0, tier.noise * rng.uniform(1e-5, 5e-5), p_log.shape)
     rot_noise = rng.normal(0.0, tier.noise * rng.uniform(0.005, 0.02) * DEG, (n_log, 3))
     q_log = qmul(from_axis_angle(rot_noise + 1e-12, np.linalg.norm(rot_noise + 1e-12, axis=1)), q_log)
-    flips = "none"
-    if tier.sign_flips:
-        q_log, flips = _sign_flips(q_log, rng)
-    keep = _drop_mask(n_log, float(rng.uniform(*tier.drop_fraction)), rng)
-    offset = 0.0
-    if tier.offsets:
-        mode = rng.random()
-        offset = 0.0 if mode < 0.2 else (float(rng.uniform(1.0, 3000.0)) if mode < 0.7
-                                          else float(rng.uniform(1.6e9, 1.8e9)))
+    flipped, flips = _sign_flips(q_log, rng)
+    q_log, flips = (flipped, flips) if tier.sign_flips else (q_log, "none")
+    mode = rng.random()
+    offset = 0.0 if mode < 0.2 else (float(rng.uniform(1.0, 3000.0)) if mode < 0.7
+                                      else float(rng.uniform(1.6e9, 1.8e9)))
+    offset *= float(tier.offsets)
+    keep = _drop_mask(n_log, float(rng.uniform(*tier.drop_fraction)), rng)  # last: a 0 % tier draws less
 
     bounds = np.r_[0.0, onsets[1:], stamps[-1]]
     truth = [(lab, round(float(a), 6), round(float(b), 6)) for lab, a, b in zip(labels, bounds[:-1], bounds[1:])]
@@ -430,8 +430,11 @@ def write_demo(path: Path, demo: HeldoutDemo) -> None:
 
 
 def plan(seed: int, tier: str, n_random: int) -> list[tuple[str, list[str], np.random.SeedSequence]]:
-    """(relative stem, labels, seed) of every recording; each has its own seed, so N never moves the others."""
-    tier_id = list(TIERS).index(tier)
+    """(relative stem, labels, seed) of every recording; each has its own seed, so N never moves the others.
+
+    Seeds depend on the tier's name only, so a modified tier (an ablation) keeps its base's draws.
+    """
+    tier_id = list(TIERS).index(tier) if tier in TIERS else sum(map(ord, tier))
     items = [(f"train/{lab}_{k:02d}", [lab], np.random.SeedSequence([seed, tier_id, 0, li, k]))
              for li, lab in enumerate(LABELS) for k in range(1, TRAIN_PER_LABEL + 1)]
     items += [(f"test/seq_{i:02d}", list(seq), np.random.SeedSequence([seed, tier_id, 1, i]))
@@ -442,17 +445,19 @@ def plan(seed: int, tier: str, n_random: int) -> list[tuple[str, list[str], np.r
     return items
 
 
-def write_dataset(out_dir: str | Path, seed: int = 0, tier: str = "realistic", n_random: int = 40,
+def write_dataset(out_dir: str | Path, seed: int = 0, tier: str | TierSpec = "realistic", n_random: int = 40,
                   rate_hz: float | None = None) -> Path:
     """train/ (5 demos per primitive), test/ (Table II + ``n_random`` sequences), dataset.json."""
-    if tier not in TIERS:
-        raise ValueError(f"unknown tier {tier!r} (expected one of {', '.join(TIERS)})")
+    if isinstance(tier, str):
+        if tier not in TIERS:
+            raise ValueError(f"unknown tier {tier!r} (expected one of {', '.join(TIERS)})")
+        tier = TIERS[tier]
     out = Path(out_dir)
     (out / "train").mkdir(parents=True, exist_ok=True)
     (out / "test").mkdir(parents=True, exist_ok=True)
-    manifest = {"generator": "benchmarks/heldout", "seed": seed, "tier": asdict(TIERS[tier]),
+    manifest = {"generator": "benchmarks/heldout", "seed": seed, "tier": asdict(tier),
                 "rate_hz": rate_hz, "recordings": {}}
-    for stem, labels, ss in plan(seed, tier, n_random):
+    for stem, labels, ss in plan(seed, tier.name, n_random):
         demo = simulate(labels, np.random.default_rng(ss), tier, rate_hz)
         write_demo(out / f"{stem}.mat", demo)
         manifest["recordings"][stem] = demo.meta

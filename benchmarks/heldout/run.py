@@ -16,6 +16,7 @@ the generator drew for it, so a failure can be reproduced from (tier, seed, name
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -25,7 +26,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from generator import TIERS, write_dataset  # noqa: E402
+from generator import TIERS, TierSpec, write_dataset  # noqa: E402
 
 from pickseg.io import read_labels  # noqa: E402
 from pickseg.metrics import score, summarize  # noqa: E402
@@ -80,7 +81,7 @@ def failures(tier: str, seed: int, method: str, scores: dict[str, dict], manifes
             continue
         meta = manifest["recordings"][f"test/{name}"]
         out.append({"tier": tier, "seed": seed, "method": method, "name": name,
-                    "truth": s["truth_sequence"], "predicted": s["predicted_sequence"],
+                    "truth": s["truth_labels"], "predicted": s["predicted_sequence"],
                     "marks": s["marks"], "late_s": late,
                     "prediction": [(p["label"], p["start_s"], p["end_s"]) for p in s["prediction"]],
                     "onsets_s": meta["onsets_s"], "gaps_s": meta["gaps_s"], "rate_hz": meta["rate_hz"],
@@ -88,6 +89,19 @@ def failures(tier: str, seed: int, method: str, scores: dict[str, dict], manifes
                     "primitives": [{k: p[k] for k in ("label", "duration_s", "profile", "lin_cm", "ang_deg")}
                                    for p in meta["primitives"]]})
     return out
+
+
+def override(tier: TierSpec, items: list[str]) -> TierSpec:
+    """``tier`` with KEY=VALUE changes (VALUE as JSON: 0, false, [0, 0]); the seeds stay the tier's."""
+    fields = {f.name for f in dataclasses.fields(TierSpec)} - {"name"}
+    changes = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        if key not in fields:
+            raise SystemExit(f"--override: unknown key {key!r} (one of {', '.join(sorted(fields))})")
+        parsed = json.loads(value)
+        changes[key] = tuple(parsed) if isinstance(parsed, list) else parsed
+    return dataclasses.replace(tier, **changes)
 
 
 def row(name: str, summary: dict) -> str:
@@ -103,6 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
     p.add_argument("--random", type=int, default=10, help="random sequences per seed besides Table II's 20")
     p.add_argument("--rate", type=float, default=None, help="logger rate for every recording (default: tier's draw)")
+    p.add_argument("--override", nargs="+", default=[], metavar="KEY=VALUE",
+                   help="change tier fields for an ablation, e.g. drift=false jitter=0 'misalign_deg=[0,0]'")
     p.add_argument("--work", type=Path, default=None, help="keep the datasets here (default: a temporary folder)")
     p.add_argument("--failures", type=Path, default=None, help="also write the failure list as JSON here")
     args = p.parse_args(argv)
@@ -113,14 +129,16 @@ def main(argv: list[str] | None = None) -> int:
     for tier in args.tiers:
         pooled: dict[str, list[dict]] = {m: [] for m in (*METHODS, BUILTIN)}
         for seed in args.seeds:
-            data = write_dataset(work / f"{tier}_s{seed}", seed, tier, args.random, args.rate)
+            spec = override(TIERS[tier], args.override)
+            data = write_dataset(work / f"{tier}_s{seed}", seed, spec, args.random, args.rate)
             manifest = json.loads((data / "dataset.json").read_text())
             per_method = evaluate_scores(data) | {BUILTIN: segment_scores(data)}
             for method, scores in per_method.items():
                 pooled[method] += scores.values()
                 found += failures(tier, seed, method, scores, manifest)
         rate = f"{args.rate:g} Hz" if args.rate else "tier's rates"
-        table.append(f"\n### tier {tier}: seeds {', '.join(map(str, args.seeds))}, {rate}\n")
+        changed = f", overrides {' '.join(args.override)}" if args.override else ""
+        table.append(f"\n### tier {tier}: seeds {', '.join(map(str, args.seeds))}, {rate}{changed}\n")
         table.append("| method | segments correct | exact seq. | boundary median (s) | p90 (s) |")
         table.append("|---|---|---|---|---|")
         table += [row(m, summarize(s)) for m, s in pooled.items()]
