@@ -67,11 +67,14 @@ class TierSpec:
     half_waves: tuple[int, int] = (2, 5)
     leak: tuple[float, float] = (0.0, 0.02)
     tilt_x_m: tuple[float, float] = (0.0, 0.005)
+    swing_lag: tuple[float, float] = (0.0, 0.15)  # the swing's translation trails its yaw (× duration)
     misalign_deg: tuple[float, float] = (0.0, 0.0)
     drop_fraction: tuple[float, float] = (0.0, 0.0)
     jitter: float = 0.0                  # time-stamp jitter, 1 σ as a fraction of the sample step
     sign_flips: bool = False
     drift: bool = False
+    drift_m_s: tuple[float, float] = (2e-4, 1e-3)        # slow hand drift, 1 σ linear (m/s) ...
+    drift_rad_s: tuple[float, float] = (0.05 * DEG, 0.4 * DEG)  # ... and angular (rad/s)
     noise: float = 0.3
     damping: tuple[float, float] = (0.8, 1.0)
     rates_hz: tuple[float, ...] = (500.0,)
@@ -199,7 +202,7 @@ def _axes(label: str, rng: np.random.Generator, tier: TierSpec, oscillating: boo
         hi = 30.0 if oscillating else 45.0
         ang[2] = sign * rng.uniform(8.0, hi) * DEG
         lin[1] = float(rng.choice([-1.0, 1.0])) * math.exp(rng.uniform(math.log(0.015), math.log(0.12)))
-        delay = float(rng.uniform(0.0, 0.15))
+        delay = float(rng.uniform(*tier.swing_lag))
     elif label == "tilt":
         ang[1] = sign * rng.uniform(5.0, 30.0) * DEG
         lin[2] = float(rng.choice([-1.0, 1.0])) * rng.uniform(0.002, 0.015)
@@ -352,7 +355,7 @@ def simulate(labels: list[str], rng: np.random.Generator, tier: str | TierSpec =
     v_cmd, w_cmd = v_cmd + trem[:, :3], w_cmd + trem[:, 3:]
     # every nuisance is drawn whether or not the tier applies it, so switching one off (an
     # ablation) leaves all other draws of a seed unchanged
-    sd = np.r_[np.full(3, rng.uniform(2e-4, 1e-3)), np.full(3, rng.uniform(0.05, 0.4) * DEG)]
+    sd = np.r_[np.full(3, rng.uniform(*tier.drift_m_s)), np.full(3, rng.uniform(*tier.drift_rad_s))]
     drift = float(tier.drift) * _smooth_noise(len(ts), dt, rng, rng.uniform(0.3, 1.0), sd)
     v_cmd, w_cmd = v_cmd + drift[:, :3], w_cmd + drift[:, 3:]
 
@@ -394,6 +397,7 @@ def simulate(labels: list[str], rng: np.random.Generator, tier: str | TierSpec =
     truth = [(lab, round(float(a), 6), round(float(b), 6)) for lab, a, b in zip(labels, bounds[:-1], bounds[1:])]
     meta = {"labels": list(labels), "rate_hz": rate, "duration_s": round(float(stamps[-1]), 3),
             "onsets_s": [round(float(o), 3) for o in onsets], "gaps_s": [round(g, 3) for g in gaps],
+            "ends_s": [round(float(o + pr.span), 3) for o, pr in zip(onsets, prims)],
             "arm_hz": round(f_arm, 2), "zeta": round(zeta, 2), "misalign_deg": round(mis_deg, 2),
             "dropped": int(np.count_nonzero(~keep)), "sign_flips": flips, "time_offset_s": offset,
             "primitives": [_describe(pr) for pr in prims]}
