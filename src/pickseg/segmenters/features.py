@@ -16,6 +16,7 @@ import numpy as np
 from ..types import Motion
 
 EPS = 1e-12
+REST_LEVEL = 0.05  # share of the recording's peak speed below which a frame is rest
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,14 @@ class Frames:
 
     @property
     def activity(self) -> np.ndarray:
-        return np.clip(np.maximum(self.act_v, self.act_w), 0.0, 1.0)
+        """How much the arm moves, 0 (rest) to 1 (the recording's peak), as a vote weight.
+
+        Below ``REST_LEVEL`` of the peak a hand is holding still: slow drift there has confident
+        axis shares but says nothing about a primitive, and summed over a long rest it would
+        outvote the cost of a switch, so it weighs nothing.
+        """
+        a = np.maximum(self.act_v, self.act_w)
+        return np.clip((a - REST_LEVEL) / (1.0 - REST_LEVEL), 0.0, 1.0)
 
     def matrix(self) -> np.ndarray:
         """Features for a learned classifier: shares, balance, and log speeds."""

@@ -13,7 +13,7 @@ from ..types import LABELS, Motion, Segment, Segmentation
 from .base import Segmenter
 from .decode import decode_free
 from .features import Frames
-from .refine import refine_onsets, segment_confidence, split_repeats
+from .refine import absorb_tails, refine_onsets, segment_confidence, split_repeats
 
 REFERENCE_RATE_HZ = 20.0  # the paper's rate: gains and penalties are tuned at it
 
@@ -68,6 +68,7 @@ class FrameSegmenter(Segmenter):
         min_len = self.min_len(motion)
         labels = decode_free(self.loglik(motion, post, f), min_len, self.switch_penalty)
         labels = refine_onsets(motion, labels, min_len, self.onset_threshold)
+        labels = absorb_tails(motion, labels)
         segs = split_repeats(motion, labels, f, min_len, min_gap_s=self.split_gap_s)
         conf = segment_confidence(post, segs, f.activity)
         return Segmentation(

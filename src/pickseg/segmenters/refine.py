@@ -159,7 +159,7 @@ def _minjerk_tau(fraction: float) -> float:
     return 0.5 * (1.0 - np.sqrt(max(1.0 - np.sqrt(f), 0.0)))
 
 
-def _extrapolated_onset(e: np.ndarray, first_above: int, peak: int, level: float, damping: float = 0.6) -> int:
+def _extrapolated_onset(e: np.ndarray, first_above: int, peak: int, level: float, damping: float = 0.4) -> int:
     """Where the rise that crosses ``level`` at ``first_above`` actually began.
 
     A threshold crossing always lags a smooth onset. Reading the rise at two levels (the
@@ -181,6 +181,31 @@ def _extrapolated_onset(e: np.ndarray, first_above: int, peak: int, level: float
     return int(round(t_lo - back))
 
 
+def absorb_tails(motion: Motion, labels: np.ndarray, max_len_s: float = 1.2, head: float = 0.25) -> np.ndarray:
+    """Give back to a primitive the short segment that is only its own decay.
+
+    A swing's translation can outlast its yaw, a tilt's drop its pitch: the decoder then sees a
+    short translation "without significant rotation" and names it slide or pull. A real primitive's
+    channel rises and falls inside its segment; this one's is highest at its first frames and only
+    fades, so it joins the segment before it.
+    """
+    from .decode import runs
+
+    labels = np.array(labels, copy=True)
+    segs = runs(labels)
+    max_len = int(round(max_len_s * motion.rate_hz))
+    for i in range(1, len(segs)):
+        c, a, b = segs[i]
+        if b - a + 1 > max_len or c not in (_PULL, _SLIDE) or segs[i - 1][0] not in (_SWING, _TILT):
+            continue
+        e = channel(motion, c)[a : b + 1]
+        top = int(np.argmax(e))
+        if top <= head * (len(e) - 1) and e[0] >= 0.5 * e[top] and e[-1] <= 0.5 * e[top]:
+            labels[a : b + 1] = labels[a - 1]
+            segs[i] = (int(labels[a - 1]), a, b)
+    return labels
+
+
 def split_repeats(
     motion: Motion,
     labels: np.ndarray,
@@ -190,36 +215,44 @@ def split_repeats(
     min_gap_s: float = 0.2,
     min_peak: float = 0.1,
 ) -> list[tuple[int, int, int]]:
-    """Runs of one class, split where two strokes are separated by a rest.
+    """Runs of one class, split wherever two strokes are separated by a rest.
 
-    Returns (class, start, end) segments; a split puts the boundary at the onset of the second
-    stroke. A back-and-forth twist reverses without resting, so it stays one segment.
+    Returns (class, start, end) segments. Each split puts the boundary at the onset of the later
+    stroke, and both halves are examined again, so three twists in a row become three segments.
+    A back-and-forth twist reverses without resting, so it stays one segment.
     """
     from .decode import runs
 
     out: list[tuple[int, int, int]] = []
     min_gap = max(2, int(round(min_gap_s * motion.rate_hz)))
+    chans: dict[int, np.ndarray] = {}
     for c, a, b in runs(labels):
-        e = channel(motion, c)[a : b + 1]
-        peak = float(e.max()) if e.size else 0.0
-        pieces = [(a, b)]
-        if peak > 0 and (b - a + 1) >= 2 * min_len + min_gap:
-            quiet = e < rest_level * peak
-            cut = _longest_inner_gap(quiet, min_gap)
-            if cut is not None:
-                g0, g1 = cut
-                left, right = e[:g0], e[g1 + 1 :]
-                if (
-                    left.size >= min_len
-                    and right.size >= min_len
-                    and left.max(initial=0) >= min_peak * peak
-                    and right.max(initial=0) >= min_peak * peak
-                    and _is_stroke(right)
-                ):
-                    split = a + g1 + 1
-                    pieces = [(a, split - 1), (split, b)]
-        out.extend((c, s, t) for s, t in pieces)
+        e = chans.setdefault(c, channel(motion, c))
+        peak = float(e[a : b + 1].max()) if b >= a else 0.0
+        out.extend((c, s, t) for s, t in _split_run(e, a, b, peak, min_len, min_gap, rest_level, min_peak))
     return out
+
+
+def _split_run(e, a, b, peak, min_len, min_gap, rest_level, min_peak) -> list[tuple[int, int]]:
+    """Recursive half of :func:`split_repeats` on frames a…b of channel ``e``."""
+    if peak <= 0 or (b - a + 1) < 2 * min_len + min_gap:
+        return [(a, b)]
+    seg = e[a : b + 1]
+    cut = _longest_inner_gap(seg < rest_level * peak, min_gap)
+    if cut is None:
+        return [(a, b)]
+    g0, g1 = cut
+    left, right = seg[:g0], seg[g1 + 1 :]
+    if not (left.size >= min_len and right.size >= min_len and left.max(initial=0) >= min_peak * peak
+            and right.max(initial=0) >= min_peak * peak and _is_stroke(right)):
+        return [(a, b)]
+    top = a + g1 + 1 + _first_strong(right)
+    split = _extrapolated_onset(e, a + g1 + 1, top, rest_level * peak)
+    split = int(min(max(split, a + g0 + 1), a + g1 + 1))
+    if split - a < min_len or b - split + 1 < min_len:
+        return [(a, b)]
+    return (_split_run(e, a, split - 1, peak, min_len, min_gap, rest_level, min_peak)
+            + _split_run(e, split, b, peak, min_len, min_gap, rest_level, min_peak))
 
 
 def forced_split(motion: Motion, cls: int, a: int, b: int, min_len: int) -> int:

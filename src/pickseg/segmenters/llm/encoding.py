@@ -22,14 +22,17 @@ AXES = ("x", "y", "z")
 
 @dataclass(frozen=True)
 class SummaryParams:
-    """Thresholds of the summary: an axis is significant above both a relative and an absolute floor.
+    """When an axis is significant in a window: above an absolute floor, above ``peak_floor`` of
+    the recording's peak, and above ``rel_floor`` of the window's own dominant axis.
 
-    The absolute floors keep the supremum normalisation from inflating sensor noise into motion
-    in a recording that barely rotates (a pull) or barely translates (a twist).
+    The absolute floors keep sensor noise from becoming motion in a recording that barely
+    rotates (a pull) or barely translates (a twist); the low peak floor keeps a slow slide
+    visible after a fast swing; the window-relative floor names only the axes that matter there.
     """
 
     window_s: float = 0.25
     rel_floor: float = 0.2
+    peak_floor: float = 0.1
     v_floor: float = 0.01  # m/s
     w_floor: float = 0.08  # rad/s
 
@@ -64,12 +67,45 @@ def encode_raw(motion: Motion, step: int = 1, decimals: int = 2) -> str:
     return "\n".join(lines)
 
 
-def _significant(mag: np.ndarray, sup: float, floor: float, rel: float) -> np.ndarray:
-    return (mag >= rel * sup) & (mag >= floor)
+def _significant(mag: np.ndarray, sup: float, floor: float, p: SummaryParams) -> np.ndarray:
+    """Axes (last dimension) significant against the floors; ``mag`` is one window or many."""
+    own = mag.max(axis=-1, keepdims=True)
+    return (mag >= floor) & (mag >= p.peak_floor * sup) & (mag >= p.rel_floor * own)
+
+
+def _dominant(mag: np.ndarray, sig: np.ndarray) -> np.ndarray:
+    """Per window, the index of the largest significant axis, or -1 where none is significant."""
+    masked = np.where(sig, mag, -1.0)
+    return np.where(sig.any(axis=1), masked.argmax(axis=1), -1)
+
+
+def _runs(key: np.ndarray) -> list[tuple[int, int]]:
+    """``[a, b)`` window ranges of equal key; a lone window between two equal runs joins them.
+
+    Without the joining, one noisy window in a long rotation splits a primitive in three lines
+    that a model then reads as three primitives.
+    """
+    cuts = np.flatnonzero(key[1:] != key[:-1]) + 1
+    bounds = np.r_[0, cuts, len(key)]
+    runs = [[int(a), int(b), int(key[a])] for a, b in zip(bounds[:-1], bounds[1:])]
+    i = 1
+    while i < len(runs) - 1:
+        prev, cur, nxt = runs[i - 1], runs[i], runs[i + 1]
+        if cur[1] - cur[0] == 1 and prev[2] == nxt[2]:
+            prev[1] = nxt[1]
+            del runs[i:i + 2]
+        else:
+            i += 1
+    return [(a, b) for a, b, _ in runs]
 
 
 def encode_summary(motion: Motion, params: SummaryParams = SummaryParams()) -> str:
-    """Runs of alike windows: ``a-b: translate x 0.62 (+); rotate none`` or ``a-b: rest``."""
+    """Runs of windows with the same dominant axes, named without ambiguity.
+
+    ``10-29: translation along y (p_2) 0.59 (+); rotation about z (w_3) 0.74 (+)``,
+    ``30-49: translation along x (p_1) 0.64 (-); no rotation``, ``50-70: rest``. Magnitudes are
+    the run's mean speed on that axis over the recording's peak window speed.
+    """
     n = len(motion)
     if n == 0:
         raise PicksegError(motion.path, "empty motion")
@@ -77,36 +113,36 @@ def encode_summary(motion: Motion, params: SummaryParams = SummaryParams()) -> s
     starts = np.arange(0, n, width)
     v, w = motion.v, motion.w
     # window means of |v|, |w| and of v (for the sign), vectorised with reduceat
-    abs_v = np.add.reduceat(np.abs(v), starts, axis=0)
-    abs_w = np.add.reduceat(np.abs(w), starts, axis=0)
-    sum_v = np.add.reduceat(v, starts, axis=0)
-    sum_w = np.add.reduceat(w, starts, axis=0)
     counts = np.diff(np.r_[starts, n])[:, None]
-    abs_v, abs_w, sum_v, sum_w = abs_v / counts, abs_w / counts, sum_v / counts, sum_w / counts
+    abs_v = np.add.reduceat(np.abs(v), starts, axis=0) / counts
+    abs_w = np.add.reduceat(np.abs(w), starts, axis=0) / counts
+    sum_v = np.add.reduceat(v, starts, axis=0) / counts
+    sum_w = np.add.reduceat(w, starts, axis=0) / counts
     sv, sw = float(abs_v.max()) or 1.0, float(abs_w.max()) or 1.0
-    sig_v = _significant(abs_v, sv, params.v_floor, params.rel_floor)
-    sig_w = _significant(abs_w, sw, params.w_floor, params.rel_floor)
-    key = sig_v.astype(int) @ [1, 2, 4] + 8 * (sig_w.astype(int) @ [1, 2, 4])
-    run_starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-    run_ends = np.r_[run_starts[1:], len(starts)]
+    sig_v = _significant(abs_v, sv, params.v_floor, params)
+    sig_w = _significant(abs_w, sw, params.w_floor, params)
+    key = (_dominant(abs_v, sig_v) + 1) * 4 + _dominant(abs_w, sig_w) + 1
     sup_v, sup_w = supremum(v, w)
     lines = [f"peak translation speed {sup_v:.3f} m/s, peak rotation speed {sup_w:.3f} rad/s"]
-    for a, b in zip(run_starts, run_ends):
+    for a, b in _runs(key):
         i0 = int(starts[a])
         i1 = int(starts[b] - 1) if b < len(starts) else n - 1
-        mv = abs_v[a:b].mean(axis=0) / sv
-        mw = abs_w[a:b].mean(axis=0) / sw
-        dv = sum_v[a:b].mean(axis=0)
-        dw = sum_w[a:b].mean(axis=0)
-        trans = _axes(sig_v[a], mv, dv)
-        rot = _axes(sig_w[a], mw, dw)
+        mv, mw = abs_v[a:b].mean(axis=0), abs_w[a:b].mean(axis=0)
+        trans = _axes(_significant(mv, sv, params.v_floor, params), mv / sv,
+                      sum_v[a:b].mean(axis=0), "translation along", "p")
+        rot = _axes(_significant(mw, sw, params.w_floor, params), mw / sw,
+                    sum_w[a:b].mean(axis=0), "rotation about", "w")
         what = "rest" if not trans and not rot else (
-            f"translate {trans or 'none'}; rotate {rot or 'none'}")
+            f"{trans or 'no translation'}; {rot or 'no rotation'}")
         lines.append(f"{i0}-{i1}: {what}")
     return "\n".join(lines)
 
 
-def _axes(sig: np.ndarray, mag: np.ndarray, direction: np.ndarray) -> str:
-    order = np.argsort(-mag)
-    return ", ".join(f"{AXES[k]} {mag[k]:.2f} ({'+' if direction[k] >= 0 else '-'})"
-                     for k in order if sig[k])
+def _axes(sig: np.ndarray, mag: np.ndarray, direction: np.ndarray, kind: str, channel: str) -> str:
+    """``rotation about y (w_2) 0.80 (+), about z (w_3) 0.22 (-)``: largest first."""
+    words = kind.split()[-1]  # "along" / "about", repeated before each further axis
+    parts = [f"{AXES[k]} ({channel}_{k + 1}) {mag[k]:.2f} ({'+' if direction[k] >= 0 else '-'})"
+             for k in np.argsort(-mag) if sig[k]]
+    if not parts:
+        return ""
+    return f"{kind} " + f", {words} ".join(parts)

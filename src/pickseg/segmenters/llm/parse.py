@@ -27,28 +27,41 @@ class RawSegment:
     end: int
 
 
-def segmentation_schema(max_segments: int | None = None) -> dict:
-    """The JSON schema of an answer: ``{"segments": [{"label", "start", "end"}]}``."""
+def segmentation_schema(max_segments: int | None = None, n_samples: int | None = None) -> dict:
+    """The JSON schema of an answer: ``{"segments": [{"start", "end", "label"}]}``.
+
+    ``max_segments`` and ``n_samples`` bound the list and the indices (``0 … n_samples-1``, as an
+    integer enum): for a grammar-constrained backend, where they stop a small model from
+    listing segments forever or writing indices the series does not have. OpenAI's strict mode
+    rejects such bounds, so remote requests go without them.
+    """
+    index: dict = {"type": "integer"}
+    if n_samples:
+        index = {"type": "integer", "enum": list(range(int(n_samples)))}
     items = {
         "type": "object",
+        # the range before the label: a grammar-bound model writes keys in this order, and a
+        # label chosen after its range can attend to the summary line that range came from
         "properties": {
+            "start": index,
+            "end": index,
             "label": {"type": "string", "enum": list(LABELS)},
-            "start": {"type": "integer"},
-            "end": {"type": "integer"},
         },
-        "required": ["label", "start", "end"],
+        "required": ["start", "end", "label"],
         "additionalProperties": False,
     }
     arr: dict = {"type": "array", "items": items}
-    if max_segments:  # bounds only where the backend is a grammar (OpenAI's strict mode is picky)
+    if max_segments:
         arr.update(minItems=1, maxItems=int(max_segments))
     return {"type": "object", "properties": {"segments": arr}, "required": ["segments"],
             "additionalProperties": False}
 
 
 _FENCE = re.compile(r"```[a-zA-Z]*")
-_JSON_ITEM = re.compile(
-    r'\{\s*"label"\s*:\s*"([^"]*)"\s*,\s*"start"\s*:\s*"?(-?\d+)"?\s*,\s*"end"\s*:\s*"?(-?\d+)"?')
+_NUM = r'\s*:\s*"?(-?\d+)"?'
+_JSON_ITEM = re.compile(r'\{\s*"label"\s*:\s*"([^"]*)"\s*,\s*"start"' + _NUM + r'\s*,\s*"end"' + _NUM)
+_JSON_ITEM_RANGE_FIRST = re.compile(  # the order our schema asks for
+    r'\{\s*"start"' + _NUM + r'\s*,\s*"end"' + _NUM + r'\s*,\s*"label"\s*:\s*"([^"]*)"')
 _DASH = r"(?:\u2013|\u2014|\u2012|\u2212|-|to)"
 _TEXT = re.compile(
     rf"\b([A-Za-z]+)\b[\s:]*(\(\s*)?(indices|index|idx)?\s*:?\s*(\d+)\s*{_DASH}\s*(\d+)",
@@ -63,6 +76,8 @@ def parse_reply(text: str) -> list[RawSegment]:
     found = _from_json(cleaned)
     if found is None:
         found = [RawSegment(lab.lower(), int(a), int(b)) for lab, a, b in _JSON_ITEM.findall(cleaned)]
+        found = found or [RawSegment(lab.lower(), int(a), int(b))
+                          for a, b, lab in _JSON_ITEM_RANGE_FIRST.findall(cleaned)]
     if not found:
         found = _from_text(cleaned)
     if not found:

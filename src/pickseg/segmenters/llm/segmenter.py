@@ -98,7 +98,8 @@ class LLMSegmenter(Segmenter):
         if len(motion) == 0:
             raise PicksegError(motion.path, "empty motion: nothing to segment")
         prompt = builder.fit(motion, backend, self.max_tokens)
-        schema = segmentation_schema(LOCAL_MAX_SEGMENTS if backend.name == "local" else None)
+        local = backend.name == "local"  # a grammar: bound the list and the indices too
+        schema = segmentation_schema(LOCAL_MAX_SEGMENTS if local else None, len(motion) if local else None)
         messages = prompt.messages
         call_ids: list[int] = []
         error: ReplyError | None = None
