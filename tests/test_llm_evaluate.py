@@ -48,10 +48,11 @@ def _evaluate(ds: Path, out: Path, home: Path) -> subprocess.CompletedProcess:
 
 
 def _calls(home: Path) -> int:
+    """Requests that reached the model (answers served from the log are logged as cached)."""
     import sqlite3
 
     with sqlite3.connect(home / "llm-log.sqlite3") as db:
-        return db.execute("SELECT COUNT(*) FROM calls").fetchone()[0]
+        return db.execute("SELECT COUNT(*) FROM calls WHERE cached = 0").fetchone()[0]
 
 
 def test_four_approaches_with_the_local_model_then_rerun_makes_no_call(tmp_path):
@@ -74,7 +75,7 @@ def test_four_approaches_with_the_local_model_then_rerun_makes_no_call(tmp_path)
     made = _calls(home)
     assert made >= 7  # A, B, C on two recordings and the feedback answer for seq_02
 
-    # the rerun recomputes (--force ignores the prediction cache) but is answered from the call log
+    # a rerun into a fresh folder recomputes every prediction, but the call log answers them all
     env_out = tmp_path / "eval2"
     second = _evaluate(ds, env_out, home)
     assert second.returncode in (0, 1), second.stderr[-2000:]

@@ -35,6 +35,8 @@ def test_every_shape_parses_to_the_same_triples(text):
 def test_truncated_json_keeps_the_complete_items():
     text = '{"segments": [{"label": "twist", "start": 0, "end": 62}, {"label": "pull", "start": 63, "en'
     assert triples(text) == [("twist", 0, 62)]
+    ranged_first = '{"segments": [{"start": 0, "end": 62, "label": "twist"}, {"start": 63, "end": 112, "lab'
+    assert triples(ranged_first) == [("twist", 0, 62)]
 
 
 def test_out_of_vocabulary_label_in_index_form_is_kept_for_validation():

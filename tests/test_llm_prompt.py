@@ -110,13 +110,57 @@ def test_raw_encoding_is_the_supremum_normalised_table(target):
 
 def test_summary_names_the_dominant_axes_in_far_fewer_tokens(target, train):
     text = encode(target, "summary")
-    assert "rotate x" in text and "translate x" not in text
+    assert "no translation; rotation about x (w_1) " in text and "translation along" not in text
     pull = encode(train[0].motion, "summary")
-    assert "translate x" in pull and "rotate" in pull
+    assert "translation along x (p_1) " in pull and "; no rotation" in pull and "rotation about" not in pull
     assert len(text) * 10 < len(encode(target, "raw"))
     # the runs tile the series: first starts at 0, last ends at the final index
     runs = [ln.split(":")[0] for ln in text.splitlines()[1:]]
     assert runs[0].startswith("0-") and runs[-1].endswith(f"-{len(target) - 1}")
+    bounds = [tuple(map(int, r.split("-"))) for r in runs]
+    assert all(b[0] == a[1] + 1 for a, b in zip(bounds, bounds[1:]))
+
+
+def _joined(*parts):
+    return Motion(np.arange(sum(len(p) for p in parts)) / 20.0, np.vstack([p.v for p in parts]),
+                  np.vstack([p.w for p in parts]), 20.0)
+
+
+def test_summary_keeps_a_slow_slide_after_a_fast_swing_visible():
+    rng = np.random.default_rng(6)
+    swing, slide = motion_of("swing", 40, rng), motion_of("slide", 80, rng)
+    slide.v[:] *= 0.15  # a slide at 15 % of the swing's speed, far above the noise floor
+    lines = encode(_joined(swing, slide), "summary").splitlines()[1:]
+    moving = [ln for ln in lines if "translation along y (p_2)" in ln and "no rotation" in ln]
+    assert moving and int(moving[0].split("-")[0]) >= 40  # the slide's own run, after the swing
+
+
+def test_summary_joins_a_lone_noisy_window_into_its_run():
+    rng = np.random.default_rng(7)
+    tilt = motion_of("tilt", 100, rng)
+    tilt.w[50:55, 2] = 2.0 * tilt.w[50:55, 1]  # one window where z briefly dominates
+    lines = encode(tilt, "summary").splitlines()[1:]
+    assert sum("rotation about y (w_2)" in ln for ln in lines) == 1, lines
+    assert not any(ln.split(": ")[1].startswith("no translation; rotation about z") for ln in lines)
+
+
+def test_output_form_gives_no_indices_a_model_could_copy():
+    from pickseg.segmenters.llm.templates import Templates
+
+    out = Templates().text("output")
+    assert "LABEL (Index START–END)" in out and '"start": START' in out
+    assert not re.search(r"\b(62|63|112|113|170)\b", out)  # the paper's seq_01 indices are gone
+    series = PromptBuilder("A", "summary").build(motion_of("pull", 90, np.random.default_rng(1)))[1]["content"]
+    assert "indices 0 to 89" in series and series.rstrip().endswith("ends at index 89.")
+
+
+def test_local_schema_bounds_indices_to_the_series():
+    from pickseg.segmenters.llm.parse import segmentation_schema
+
+    bounded = segmentation_schema(6, 5)["properties"]["segments"]
+    assert bounded["maxItems"] == 6 and bounded["items"]["properties"]["end"]["enum"] == [0, 1, 2, 3, 4]
+    open_ = segmentation_schema()["properties"]["segments"]
+    assert "maxItems" not in open_ and open_["items"]["properties"]["start"] == {"type": "integer"}
 
 
 def test_c_with_25_raw_examples_fits_8k_with_a_note(train, target):
