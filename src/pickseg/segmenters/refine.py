@@ -58,44 +58,43 @@ def refine_onsets(
     cls_of = (lambda x: x) if classes is None else (lambda x: classes[x])
     chans: dict[int, np.ndarray] = {}
     floors: dict[int, float] = {}
+    scales = (max(float(np.abs(motion.v).max(initial=0)), 1e-9), max(float(np.abs(motion.w).max(initial=0)), 1e-9))
 
-    def chan(c: int) -> np.ndarray:  # each class's channel and resting level once: linear cost
+    def chan(c: int) -> np.ndarray:  # each class's channel and resting level once
         if c not in chans:
             chans[c] = channel(motion, c)
             floors[c] = float(np.percentile(chans[c], 10))
         return chans[c]
 
     for i in range(1, len(segs)):
-        c_prev, a_prev, _ = segs[i - 1]
-        c, a, b = segs[i]
-        c_prev, c = cls_of(c_prev), cls_of(c)
-        a_prev = starts[i - 1]
-        e_prev = chan(c_prev)
-        if c != c_prev and residual:
+        c_prev, c = cls_of(segs[i - 1][0]), cls_of(segs[i][0])
+        if c == c_prev:
+            continue
+        # work on the two segments' frames only, so the whole pass stays linear in length
+        w0, (_, a, b) = starts[i - 1], segs[i]
+        e_prev = chan(c_prev)[w0 : b + 1]
+        A, B = a - w0, b - w0
+        if residual:
             # the previous primitive leaks into this one's channel (coupled translation of a
             # swing or tilt, a misaligned frame): only motion it does not explain marks an onset
-            e = _residual_channel(motion, c, e_prev, a_prev, a)
-            chans[-1] = e
-            floors[-1] = float(np.percentile(e, 10))
-            floor = floors[-1]
+            e = _residual_channel(motion, c, e_prev, A, w0, b + 1, scales)
+            floor = float(np.percentile(e, 10))
         else:
-            e = chan(c)
+            e = chan(c)[w0 : b + 1]
             floor = floors[c]
-        peak = a + _first_strong(e[a : b + 1])
-        prev_peak = a_prev + _last_strong(e_prev[a_prev:a]) if a > a_prev else a_prev
-        lo = max(prev_peak + 1, a_prev + min_len, a - max_shift)
-        hi = min(peak, b - min_len + 1)
+        peak = A + _first_strong(e[A : B + 1])
+        prev_peak = _last_strong(e_prev[:A]) if A > 0 else 0
+        lo = max(prev_peak + 1, min_len, A - max_shift)
+        hi = min(peak, B - min_len + 1)
         if hi <= lo:
-            continue
-        if c == c_prev:
             continue
         # never below the channel's resting level: tremor and noise are not an onset
         level = max(threshold * e[peak], noise_factor * floor)
-        below = np.flatnonzero(e[lo:hi + 1] < level)
+        below = np.flatnonzero(e[lo : hi + 1] < level)
         if below.size == 0:
             continue  # the channel never rests between the two: keep the decoder's boundary
         onset = _extrapolated_onset(e, lo + int(below[-1]) + 1, peak, level)
-        starts[i] = int(min(max(onset, lo), hi))
+        starts[i] = w0 + int(min(max(onset, lo), hi))
     out = np.empty_like(labels)
     bounds = starts + [len(labels)]
     for i, (c, _, _) in enumerate(segs):
@@ -103,27 +102,27 @@ def refine_onsets(
     return out
 
 
-def _residual_channel(motion: Motion, cls: int, e_prev: np.ndarray, a: int, b: int) -> np.ndarray:
-    """Class ``cls``'s channel once the previous primitive's own direction of motion is removed.
+def _residual_channel(motion: Motion, cls: int, e_prev: np.ndarray, a: int, w0: int, w1: int,
+                      scales: tuple[float, float]) -> np.ndarray:
+    """Class ``cls``'s channel on frames w0…w1−1 once the previous primitive's own direction of
+    motion is removed (``e_prev`` and ``a``, the start of the next segment, are local to w0).
 
     That direction is the principal axis of the six normalised velocities where the previous
     primitive moves strongly (its back-and-forth strokes share it); projecting it out of every
     frame leaves what the next primitive adds.
     """
-    v, w = np.asarray(motion.v), np.asarray(motion.w)
-    core = np.arange(a, b)
-    if core.size:
-        core = core[e_prev[a:b] >= 0.3 * e_prev[a:b].max(initial=0)]
+    sv, sw = scales
+    v, w = np.asarray(motion.v)[w0:w1], np.asarray(motion.w)[w0:w1]
+    sub = replace(motion, v=v, w=w)
+    head = e_prev[:a]
+    core = np.flatnonzero(head >= 0.3 * head.max(initial=0)) if head.size else head.astype(int)
     if core.size < 3:
-        return channel(motion, cls)
-    sv = max(float(np.abs(v).max()), 1e-9)
-    sw = max(float(np.abs(w).max()), 1e-9)
+        return channel(sub, cls)
     x = np.hstack([v / sv, w / sw])
     _, _, vt = np.linalg.svd(x[core], full_matrices=False)
     u = vt[0]
     r = x - np.outer(x @ u, u)
-    rm = replace(motion, v=r[:, :3] * sv, w=r[:, 3:] * sw)
-    return channel(rm, cls)
+    return channel(replace(sub, v=r[:, :3] * sv, w=r[:, 3:] * sw), cls)
 
 
 def _first_strong(e: np.ndarray, frac: float = 0.5) -> int:
@@ -194,11 +193,12 @@ def absorb_tails(motion: Motion, labels: np.ndarray, max_len_s: float = 1.2, hea
     labels = np.array(labels, copy=True)
     segs = runs(labels)
     max_len = int(round(max_len_s * motion.rate_hz))
+    chans = {c: channel(motion, c) for c in (_PULL, _SLIDE)}
     for i in range(1, len(segs)):
         c, a, b = segs[i]
         if b - a + 1 > max_len or c not in (_PULL, _SLIDE) or segs[i - 1][0] not in (_SWING, _TILT):
             continue
-        e = channel(motion, c)[a : b + 1]
+        e = chans[c][a : b + 1]
         top = int(np.argmax(e))
         if top <= head * (len(e) - 1) and e[0] >= 0.5 * e[top] and e[-1] <= 0.5 * e[top]:
             labels[a : b + 1] = labels[a - 1]
