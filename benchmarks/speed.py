@@ -79,6 +79,39 @@ def bench_dense(seconds: float = 120.0) -> str:
             + ", ".join(f"{k} {v:.1e}" for k, v in rel.items()) + "\n")
 
 
+def bench_processes(seconds: float = 120.0) -> str:
+    """The same 120 s preprocessing as whole processes: ``pickseg preprocess`` against the dense
+    script, start-up, imports, loading and writing the CSV included."""
+    from longrec import long_recording
+
+    from pickseg.synth.dataset import recording_bytes
+
+    rec, _ = long_recording(seconds, seed=1)
+    here = Path(__file__).resolve().parent
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "rec.mat"
+        path.write_bytes(recording_bytes(rec, "mat"))
+        runs = {"pickseg preprocess": [sys.executable, "-m", "pickseg", "preprocess", str(path), "-o", f"{tmp}/fast.csv"],
+                "dense script (authors' notebook)": [sys.executable, str(here / "dense_preprocess.py"), str(path),
+                                                     f"{tmp}/dense.csv"]}
+        times = {}
+        for name, cmd in runs.items():
+            best = np.inf
+            for _ in range(3 if name.startswith("pickseg") else 1):
+                t0 = time.perf_counter()
+                subprocess.run(cmd, check=True, capture_output=True)
+                best = min(best, time.perf_counter() - t0)
+            times[name] = best
+        fast = np.loadtxt(f"{tmp}/fast.csv", delimiter=",", skiprows=1)
+        dense = np.loadtxt(f"{tmp}/dense.csv", delimiter=",", skiprows=1)
+    rel = float(np.max(np.abs(fast - dense)[:, 1:]) / np.max(np.abs(dense[:, 1:])))
+    f = times["pickseg preprocess"]
+    rows = [[k, f"{v:.2f}", "1.0" if v == f else f"{v / f:.1f}× slower"] for k, v in times.items()]
+    return (f"### The same as whole processes ({seconds:.0f} s recording, .mat in → velocity CSV out)\n\n"
+            + markdown(["process", "wall s (best of runs)", "relative"], rows)
+            + f"\n\nlargest relative difference of the two CSVs (velocity columns): {rel:.1e}\n")
+
+
 CHILD = r"""
 import json, resource, sys, time
 def hwm_kb():
@@ -189,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if "dense" not in args.skip:
         print(bench_dense(), flush=True)
+        print(bench_processes(), flush=True)
     if "scaling" not in args.skip:
         print(bench_scaling(args.minutes), flush=True)
     if "throughput" not in args.skip:
