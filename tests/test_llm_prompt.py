@@ -151,7 +151,7 @@ def test_output_form_gives_no_indices_a_model_could_copy():
     assert "LABEL (Index START–END)" in out and '"start": START' in out
     assert not re.search(r"\b(62|63|112|113|170)\b", out)  # the paper's seq_01 indices are gone
     series = PromptBuilder("A", "summary").build(motion_of("pull", 90, np.random.default_rng(1)))[1]["content"]
-    assert "indices 0 to 89" in series and series.rstrip().endswith("ends at index 89.")
+    assert "90 samples:" in series and "89" not in series.splitlines()[-1]  # no index to copy
 
 
 def test_local_schema_bounds_indices_to_the_series():

@@ -170,7 +170,7 @@ def test_request_content_per_approach(server, train, target, approach, explains,
     assert (TABLE_I_PULL in system) is explains
     assert ("Example 1: pull" in system) is examples
     assert ("Example 25: twist" in system) is examples
-    assert msgs[-1]["role"] == "user" and "indices 0 to 170" in msgs[-1]["content"]
+    assert msgs[-1]["role"] == "user" and "171 samples:\n" in msgs[-1]["content"]
 
 
 def test_429_with_retry_after_is_retried(server, target):

@@ -50,6 +50,9 @@ def add_llm_args(parser: argparse.ArgumentParser, multiple: bool = False) -> Non
                    help="sampling temperature of the model (default 0)")
     g.add_argument("--llm-seed", type=int, default=0, metavar="N",
                    help="sampling seed (default 0)")
+    g.add_argument("--llm-max-tokens", type=int, default=400, metavar="N",
+                   help="longest answer, in tokens (default 400); a truncated JSON answer keeps its "
+                        "complete segments")
     g.add_argument("--llm-timeout", type=float, default=60.0, metavar="S",
                    help="seconds per HTTP request before it is retried (default 60)")
     g.add_argument("--llm-retries", type=int, default=4, metavar="N",
@@ -71,6 +74,6 @@ def llm_params_from_args(args: argparse.Namespace) -> dict:
         llm=args.llm, base_url=args.llm_base_url, encoding=args.encoding, no_cache=args.no_cache,
         prompt_dir=args.prompt_dir, log_path=args.llm_log, feedback_path=args.feedback_store,
         context_window=args.llm_context, temperature=args.llm_temperature, seed=args.llm_seed,
-        timeout=args.llm_timeout, max_retries=args.llm_retries,
+        max_tokens=args.llm_max_tokens, timeout=args.llm_timeout, max_retries=args.llm_retries,
         concurrency=args.llm_concurrency,
     )
