@@ -214,6 +214,7 @@ def split_repeats(
     rest_level: float = 0.12,
     min_gap_s: float = 0.2,
     min_peak: float = 0.1,
+    min_stroke: float = 0.15,
 ) -> list[tuple[int, int, int]]:
     """Runs of one class, split wherever two strokes are separated by a rest.
 
@@ -229,11 +230,13 @@ def split_repeats(
     for c, a, b in runs(labels):
         e = chans.setdefault(c, channel(motion, c))
         peak = float(e[a : b + 1].max()) if b >= a else 0.0
-        out.extend((c, s, t) for s, t in _split_run(e, a, b, peak, min_len, min_gap, rest_level, min_peak))
+        # a stroke is a movement, not the hand's drift: at least min_stroke of the channel's peak
+        least = max(min_peak * peak, min_stroke * float(e.max(initial=0)))
+        out.extend((c, s, t) for s, t in _split_run(e, a, b, peak, min_len, min_gap, rest_level, least))
     return out
 
 
-def _split_run(e, a, b, peak, min_len, min_gap, rest_level, min_peak) -> list[tuple[int, int]]:
+def _split_run(e, a, b, peak, min_len, min_gap, rest_level, least) -> list[tuple[int, int]]:
     """Recursive half of :func:`split_repeats` on frames a…b of channel ``e``."""
     if peak <= 0 or (b - a + 1) < 2 * min_len + min_gap:
         return [(a, b)]
@@ -243,16 +246,16 @@ def _split_run(e, a, b, peak, min_len, min_gap, rest_level, min_peak) -> list[tu
         return [(a, b)]
     g0, g1 = cut
     left, right = seg[:g0], seg[g1 + 1 :]
-    if not (left.size >= min_len and right.size >= min_len and left.max(initial=0) >= min_peak * peak
-            and right.max(initial=0) >= min_peak * peak and _is_stroke(right)):
+    if not (left.size >= min_len and right.size >= min_len and left.max(initial=0) >= least
+            and right.max(initial=0) >= least and _is_stroke(right)):
         return [(a, b)]
     top = a + g1 + 1 + _first_strong(right)
     split = _extrapolated_onset(e, a + g1 + 1, top, rest_level * peak)
     split = int(min(max(split, a + g0 + 1), a + g1 + 1))
     if split - a < min_len or b - split + 1 < min_len:
         return [(a, b)]
-    return (_split_run(e, a, split - 1, peak, min_len, min_gap, rest_level, min_peak)
-            + _split_run(e, split, b, peak, min_len, min_gap, rest_level, min_peak))
+    return (_split_run(e, a, split - 1, peak, min_len, min_gap, rest_level, least)
+            + _split_run(e, split, b, peak, min_len, min_gap, rest_level, least))
 
 
 def forced_split(motion: Motion, cls: int, a: int, b: int, min_len: int) -> int:
