@@ -21,4 +21,4 @@ export CMAKE_ARGS="${CMAKE_ARGS:--DGGML_NATIVE=OFF -DGGML_AVX2=ON -DGGML_FMA=ON 
 python -m pip install -q -e '.[llm,web,bench,test]'
 
 export MPLBACKEND=Agg
-python -m pytest -q "$@"
+python -m pytest "$@"
