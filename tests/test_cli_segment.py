@@ -106,3 +106,43 @@ def test_a_correction_teaches_the_examples_method(data, tmp_path):
     fitted = run("fit", data / "train", "-o", model, "--use-feedback", home=home)
     assert fitted.returncode == 0, fitted.stderr
     assert "6 recording(s)" in fitted.stderr  # five demonstrations + the correction
+
+
+def test_bad_usage_and_unsafe_outputs_are_one_line_refusals(data, tmp_path):
+    rec = data / "test" / "twist_pull.mat"
+    cases = [
+        ("segment", rec, "--method", "nope"),
+        ("preprocess", rec, "-o", rec),                      # would overwrite the input
+        ("preprocess", rec, "-o", tmp_path / "out.mat"),     # not a CSV path
+    ]
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    (other / "twist_pull.mat").write_bytes(rec.read_bytes())
+    cases.append(("segment", rec, other / "twist_pull.mat", "--out", tmp_path / "o"))  # same output name
+    before = rec.read_bytes()
+    for args in cases:
+        r = run(*args)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2, (args, r.stderr)
+        assert len(lines) == 1 and lines[0].startswith("pickseg: error: "), (args, r.stderr)
+        assert "Traceback" not in r.stderr
+    assert rec.read_bytes() == before
+    assert not (tmp_path / "o" / "twist_pull.json").exists()
+
+
+def test_a_dataset_folder_means_its_test_recordings(data):
+    r = run("segment", data, "--method", "rules")
+    assert r.returncode == 0, r.stderr
+    names = sorted(line.split(":")[0] for line in r.stdout.splitlines())
+    assert names == ["tilt_slide.mat", "twist_pull.mat"]
+
+
+def test_a_still_recording_is_segmented_with_a_warning(tmp_path):
+    import numpy as np
+    import scipy.io as sio
+
+    t = np.arange(0, 4, 0.002)[:, None]
+    sio.savemat(tmp_path / "still.mat", {"t": t, "x": np.tile([0.1, 0.2, 0.3, 1, 0, 0, 0], (len(t), 1))})
+    r = run("segment", tmp_path / "still.mat", "--method", "rules")
+    assert r.returncode == 0
+    assert "barely moves" in r.stderr

@@ -29,8 +29,7 @@ COMMANDS = [
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2, as for bad input
-        self.print_usage(sys.stderr)
-        print(f"pickseg: error: {message}", file=sys.stderr)
+        print(f"pickseg: error: {message} (see '{self.prog} --help')", file=sys.stderr)
         raise SystemExit(2)
 
 

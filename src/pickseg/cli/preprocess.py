@@ -47,6 +47,16 @@ def run(args: argparse.Namespace) -> int:
     from ..io import velocity_csv_text, write_velocity_csv
     from .common import load_motion
 
+    if args.output not in (None, "-"):
+        from pathlib import Path
+
+        from ..errors import PicksegError
+
+        out_path = Path(args.output)
+        if out_path.suffix.lower() != ".csv":
+            raise PicksegError(out_path, "the velocity table is CSV: give -o a .csv path")
+        if out_path.exists() and out_path.resolve() == Path(args.recording).resolve():
+            raise PicksegError(out_path, "is the input recording; refusing to overwrite it")
     motion = load_motion(args.recording, args)
     if args.output in (None, "-"):
         sys.stdout.write(velocity_csv_text(motion))

@@ -37,7 +37,8 @@ def add_parser(sub, name, help_text):
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("recordings", nargs="+", metavar="RECORDING",
                    help=".mat/.csv/.npz recordings or velocity tables (a folder means every recording in it)")
-    p.add_argument("--method", default=None, help="examples (default), rules, guided or llm")
+    p.add_argument("--method", default=None, choices=["examples", "rules", "guided", "llm"],
+                   help="examples (default), rules, guided or llm")
     p.add_argument("--examples", metavar="DIR", help="labelled recordings to learn from (a dataset's train/ "
                    "and test/, or a folder of NAME.mat + NAME.labels.json)")
     p.add_argument("--model", metavar="FILE", help="an examples model written by 'pickseg fit' (instead of --examples)")
@@ -85,8 +86,6 @@ def build_segmenter(args: argparse.Namespace):
         from ..segmenters.llm.cli_options import llm_params_from_args
 
         params = llm_params_from_args(args)
-    elif method != "rules":
-        get_segmenter(method)  # raises the list of choices
     if args.model:
         if method not in ("examples", "guided"):
             raise PicksegError(args.model, f"--model holds an examples model; it does not apply to --method {method}")
@@ -111,12 +110,28 @@ def build_segmenter(args: argparse.Namespace):
 
 
 def _expand(paths: list[str]) -> list[Path]:
+    """Files as given; a folder means its recordings (a dataset's ``test/`` when it has one)."""
     from ..io import find_recordings
 
     out: list[Path] = []
     for p in map(Path, paths):
-        out += find_recordings(p) if p.is_dir() else [p]
+        if p.is_dir():
+            out += find_recordings(p / "test") if (p / "test").is_dir() else find_recordings(p)
+        else:
+            out.append(p)
     return out
+
+
+def _check_unique_outputs(paths: list[Path]) -> None:
+    """Two inputs with one stem would write one DIR/NAME.json: refuse before anything is lost."""
+    from ..errors import PicksegError
+
+    seen: dict[str, Path] = {}
+    for p in paths:
+        if p.stem in seen and seen[p.stem].resolve() != p.resolve():
+            raise PicksegError(p, f"would write the same {p.stem}.json as {seen[p.stem]}; "
+                                  "segment them into different --out folders")
+        seen.setdefault(p.stem, p)
 
 
 # worker state for --jobs (set once per process by the pool initialiser)
@@ -141,6 +156,8 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
         return path, result.to_dict(), None, notes
     except PicksegError as exc:
         return path, None, str(exc) if exc.path else f"{path}: {exc}", []
+    except Exception as exc:  # one file must not end a batch with a traceback
+        return path, None, f"{path}: unexpected failure ({type(exc).__name__}: {exc})", []
 
 
 def run(args: argparse.Namespace) -> int:
@@ -154,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
         raise PicksegError(None, "--jobs must be at least 1")
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
+        _check_unique_outputs(paths)
         if out_dir.exists() and not out_dir.is_dir():
             raise PicksegError(out_dir, "--out must be a directory")
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -12,7 +12,7 @@ import numpy as np
 from ..types import LABELS, Motion, Segment, Segmentation
 from .base import Segmenter
 from .decode import decode_free
-from .features import Frames
+from .features import FeatureConfig, Frames
 from .refine import absorb_tails, refine_onsets, segment_confidence, split_repeats
 
 REFERENCE_RATE_HZ = 20.0  # the paper's rate: gains and penalties are tuned at it
@@ -71,7 +71,14 @@ class FrameSegmenter(Segmenter):
         labels = absorb_tails(motion, labels)
         segs = split_repeats(motion, labels, f, min_len, min_gap_s=self.split_gap_s)
         conf = segment_confidence(post, segs, f.activity)
-        return Segmentation(
+        result = Segmentation(
             [Segment(LABELS[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
             n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name, recording=motion.name,
         )
+        cfg = FeatureConfig(lever_m=self.lever_m)
+        peak_v = float(np.percentile(f.speed_v, 98)) if len(f.speed_v) else 0.0
+        peak_w = float(np.percentile(f.speed_w, 98)) if len(f.speed_w) else 0.0
+        if peak_v < cfg.v_floor and peak_w < cfg.w_floor:
+            result.notes.append(f"the recording barely moves (peak {peak_v * 1000:.1f} mm/s, "
+                                f"{np.degrees(peak_w):.1f} °/s): this segmentation is a guess")
+        return result
