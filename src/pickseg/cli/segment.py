@@ -229,7 +229,16 @@ def _map(segmenter, args, paths: list[Path]):
 
     bar = tqdm(total=len(paths), unit="rec", desc="segment", file=sys.stderr,
                disable=len(paths) < 2 or not sys.stderr.isatty())
-    if args.jobs == 1 or len(paths) == 1:
+    threads = int(getattr(segmenter, "concurrency", 1) or 1)  # an LLM waits on its server, not the CPU
+    if threads > 1 and len(paths) > 1:  # --jobs does not apply: requests overlap in threads
+        from concurrent.futures import ThreadPoolExecutor
+
+        _init_worker(segmenter, args)
+        with ThreadPoolExecutor(max_workers=min(threads, len(paths))) as pool:
+            for res in pool.map(_segment_one, paths):
+                yield res
+                bar.update()
+    elif args.jobs == 1 or len(paths) == 1:
         _init_worker(segmenter, args)
         for p in paths:
             yield _segment_one(p)
