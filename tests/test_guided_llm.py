@@ -41,3 +41,31 @@ def test_an_answer_naming_no_primitive_falls_back_to_the_parser(server):
     server.reply("I am not sure what you mean.")
     g = guided(server, "rotate it, then yank it").fit()
     assert g.sequence_ == ["twist", "pull"]
+
+
+def test_segment_many_recordings_with_an_llm_overlaps_requests(server, tmp_path):
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from pickseg.synth import generate
+    from pickseg.synth.dataset import write_demo
+
+    for i, labels in enumerate((["twist", "pull"], ["tilt", "slide"], ["swing", "pull"])):
+        rec, truth = generate(labels, seed=i, tier="clean")
+        write_demo(tmp_path / "in" / f"r{i}.mat", rec, truth, "mat")
+    server.reply("twist (Index 0–30), pull (Index 31–9999)")
+    src = Path(__file__).resolve().parents[1] / "src"
+    env = dict(os.environ, PYTHONPATH=str(src))
+    r = subprocess.run([sys.executable, "-m", "pickseg", "segment", str(tmp_path / "in"), "--method", "llm",
+                        "--approach", "A", "--llm", "openai:test-model", "--llm-base-url", server.url,
+                        "--llm-concurrency", "3", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert len(server.requests) == 3
+    for i in range(3):
+        doc = json.loads((tmp_path / "out" / f"r{i}.json").read_text())
+        assert [s["label"] for s in doc["segments"]] == ["twist", "pull"]
+        assert doc["segments"][-1]["end"] == doc["n_samples"] - 1  # the index past the end was clipped
