@@ -131,6 +131,12 @@ def _truncated_csv(tmp: Path) -> Path:
 
 t0, x0 = pose()
 
+
+def _with_frame(tmp: Path, text: str) -> Path:
+    """A good recording, and next to it the frame file f.json holding ``text``."""
+    csv(tmp, text, "f.json")
+    return mat(tmp, t=t0[:, None], x=x0)
+
 # (id, build(tmp) -> path, extra CLI args, phrase the error must contain)
 CATALOGUE = [
     ("missing-file", lambda d: d / "nope.mat", [], "no such file"),
@@ -139,11 +145,12 @@ CATALOGUE = [
     ("empty-csv", lambda d: csv(d, ""), [], "is empty"),
     ("blank-csv", lambda d: csv(d, "\n\n  \n"), [], "is empty"),
     ("truncated-mat", _truncated_mat, [], "not a readable MATLAB v5 file"),
-    ("truncated-npz", _truncated_npz, [], "not a readable .npz"),
+    ("truncated-npz", _truncated_npz, [], "not an .npz (zip) archive"),
+    ("text-named-npz", lambda d: csv(d, good_csv_text(), "rec.npz"), [], "not an .npz (zip) archive"),
     ("random-bytes-mat", lambda d: (d / "rec.mat").write_bytes(np.random.default_rng(1).bytes(4096)) and d / "rec.mat",
      [], "not a readable MATLAB v5 file"),
     ("random-bytes-npz", lambda d: (d / "rec.npz").write_bytes(np.random.default_rng(2).bytes(4096)) and d / "rec.npz",
-     [], "not a readable .npz"),
+     [], "not an .npz (zip) archive"),
     ("random-bytes-csv", lambda d: (d / "rec.csv").write_bytes(np.random.default_rng(3).bytes(4096)) and d / "rec.csv",
      [], "not a"),
     ("latin1-csv", lambda d: (d / "rec.csv").write_bytes("t,px,caf\xe9\n".encode("latin-1")) and d / "rec.csv",
@@ -186,8 +193,24 @@ CATALOGUE = [
      ["--frame", "initial"], "--frame needs poses"),
     ("frame-3-numbers", lambda d: mat(d, t=t0[:, None], x=x0), ["--frame", "1,2,3"], "7 numbers"),
     ("frame-zero-quat", lambda d: mat(d, t=t0[:, None], x=x0), ["--frame", "0,0,0,0,0,0,0"], "non-zero"),
-    ("frame-bad-json", lambda d: mat(d, t=t0[:, None], x=x0) if csv(d, "{", "f.json") else None,
-     ["--frame", "f.json"], "not a usable frame file"),
+    ("frame-bad-json", lambda d: _with_frame(d, "{"), ["--frame", "f.json"], "not JSON: expecting property name"),
+    ("frame-missing", lambda d: mat(d, t=t0[:, None], x=x0), ["--frame", "f.json"], "f.json: no such file"),
+    ("frame-not-object", lambda d: _with_frame(d, "[1, 2, 3]"), ["--frame", "f.json"], "must be a JSON object"),
+    ("frame-origin-2", lambda d: _with_frame(d, '{"origin": [1, 2], "quat": [1, 0, 0, 0]}'), ["--frame", "f.json"],
+     "origin must be 3 finite numbers"),
+    ("frame-origin-nan", lambda d: _with_frame(d, '{"origin": [1, NaN, 0], "quat": [1, 0, 0, 0]}'),
+     ["--frame", "f.json"], "origin must be 3 finite numbers"),
+    ("frame-origin-text", lambda d: _with_frame(d, '{"origin": ["1", 2, 3], "quat": [1, 0, 0, 0]}'),
+     ["--frame", "f.json"], "origin must be 3 finite numbers"),
+    ("frame-quat-3", lambda d: _with_frame(d, '{"quat": [1, 0, 0]}'), ["--frame", "f.json"],
+     "quat must be 4 finite numbers"),
+    ("frame-rotation-2x3", lambda d: _with_frame(d, '{"rotation": [[1, 0, 0], [0, 1, 0]]}'), ["--frame", "f.json"],
+     "rotation must be a 3×3 matrix"),
+    ("frame-rotation-skew", lambda d: _with_frame(d, '{"rotation": [[2, 0, 0], [0, 1, 0], [0, 0, 1]]}'),
+     ["--frame", "f.json"], "not a rotation matrix"),
+    ("frame-no-orientation", lambda d: _with_frame(d, '{"origin": [0, 0, 0]}'), ["--frame", "f.json"],
+     "has neither quat (4 numbers) nor rotation (3×3)"),
+    ("frame-zero-quat-json", lambda d: _with_frame(d, '{"quat": [0, 0, 0, 0]}'), ["--frame", "f.json"], "non-zero"),
     ("rate-zero", lambda d: mat(d, t=t0[:, None], x=x0), ["--rate", "0"], "rate must be positive"),
     ("sigma-negative", lambda d: mat(d, t=t0[:, None], x=x0), ["--sigma=-0.1"], "sigma must be positive"),
     ("output-is-directory", lambda d: (d / "out.csv").mkdir() or mat(d, t=t0[:, None], x=x0),
@@ -196,7 +219,7 @@ CATALOGUE = [
 
 
 # cases where the file at fault is not the recording
-NAMED = {"frame-bad-json": "f.json", "output-is-directory": "out.csv"}
+NAMED = {"output-is-directory": "out.csv", **{c[0]: "f.json" for c in CATALOGUE if "f.json" in c[2]}}
 
 
 @pytest.mark.parametrize("case, build, extra, phrase", CATALOGUE, ids=[c[0] for c in CATALOGUE])

@@ -375,3 +375,75 @@ def test_segmentation_written_by_write_labels_is_contiguous(tmp_path):
     seg = Segmentation([Segment("pull", 0, 9), Segment("swing", 10, 10), Segment("twist", 11, 30)], 31, 20.0)
     write_labels(tmp_path / "z.npz", seg)
     assert read_labels(tmp_path / "z.npz", 31, 20.0).segments == seg.segments
+
+
+# --- review fixes: npz sniffing, rounded velocity rate, sidecar spans past the end, time gaps ----
+
+
+def test_text_file_named_npz_is_not_a_zip_archive(tmp_path):
+    f = tmp_path / "rec.npz"
+    f.write_text("t,px,py,pz,qw,qx,qy,qz\n0,0,0,0,1,0,0,0\n")
+    with pytest.raises(PicksegError) as exc:
+        load_recording(f)
+    assert exc.value.message == "not an .npz (zip) archive"
+
+
+def test_long_reasons_are_cut_at_a_word_boundary():
+    from pickseg.io.mat import shorten
+
+    msg = ("This file contains pickled (object) data. If you trust the file you can load it unsafely "
+           "using the `allow_pickle=` keyword argument or `pickle.load()`.")
+    short = shorten(msg)
+    assert len(short) <= 120 and short.endswith("…")
+    assert msg.startswith(short[:-1]) and msg[len(short) - 1] == " "  # the cut falls before a space
+    assert shorten("short reason") == "short reason"
+
+
+def test_velocity_rate_from_t_is_rounded_and_a_different_given_rate_is_reported(tmp_path):
+    n = 60
+    v = np.random.default_rng(0).normal(size=(n, 6))
+    f = write_velocity_csv(tmp_path / "v.csv", Motion(t=np.arange(n) / 20.0, v=v[:, :3], w=v[:, 3:], rate_hz=20.0))
+    same = load_motion(f, input="velocity", rate_hz=20.0)
+    assert same.rate_hz == 20.0 and same.repairs == []  # exactly, not 20.000000000000014
+    assert json.dumps({"rate_hz": same.rate_hz}) == '{"rate_hz": 20.0}'
+    near = load_motion(f, input="velocity", rate_hz=20.1)  # within 1 %: nothing to say
+    assert near.rate_hz == 20.0 and near.repairs == []
+    other = load_motion(f, input="velocity", rate_hz=50.0)
+    assert other.rate_hz == 20.0
+    assert other.repairs == ["used the t column's rate 20 Hz, not the given 50 Hz"]
+
+
+def test_segmentation_from_times_drops_spans_that_start_past_the_end():
+    spans = [("pull", 0.0, 0.5), ("tilt", 1.0, 2.0), ("slide", 1.5, 3.0), ("twist", 4.0, 5.0)]
+    seg = Segmentation.from_times(spans, n_samples=20, rate_hz=20.0)  # the recording ends at 0.95 s
+    assert [(s.label, s.start, s.end) for s in seg.segments] == [("pull", 0, 19)]
+    seg = Segmentation.from_times(spans, n_samples=21, rate_hz=20.0)  # tilt starts on the last sample
+    assert [(s.label, s.start, s.end) for s in seg.segments] == [("pull", 0, 19), ("tilt", 20, 20)]
+    # starts that collapse onto each other near the end keep one sample each, or are dropped
+    spans = [("pull", 0.0, 0.5), ("tilt", 0.9, 0.95), ("slide", 0.92, 0.95), ("twist", 0.94, 1.0)]
+    seg = Segmentation.from_times(spans, n_samples=19, rate_hz=20.0)
+    assert [(s.label, s.start, s.end) for s in seg.segments] == [("pull", 0, 17), ("tilt", 18, 18)]
+
+
+def test_segmentation_from_times_is_always_contiguous_and_covering():
+    rng = np.random.default_rng(7)
+    labels = ["pull", "tilt", "slide", "twist"]
+    for _ in range(300):
+        k = int(rng.integers(1, 6))
+        starts = np.sort(rng.uniform(0, 3.0, k))
+        spans = [(labels[i % 4], float(a), float(a) + 0.1) for i, a in enumerate(starts)]
+        n = int(rng.integers(1, 50))
+        seg = Segmentation.from_times(spans, n_samples=n, rate_hz=20.0)  # the constructor checks tiling
+        assert seg.segments[0].start == 0 and seg.segments[-1].end == n - 1
+        assert all(b.start == a.end + 1 for a, b in zip(seg.segments, seg.segments[1:]))
+
+
+def test_long_time_gap_is_reported_as_a_repair(tmp_path):
+    t, x = pose(1000, rate=100.0)
+    t[600:] += 2.5  # a 2.51 s hole
+    t[800:] += 1.2  # and a 1.21 s one
+    rec = load_recording(write_csv(tmp_path / "g.csv", t, x))
+    assert "2 gap(s) in the time stamps, the longest 2.51 s: interpolated across" in rec.repairs
+    t, x = pose(1000, rate=100.0)
+    t[600:] += 0.9  # under a second: silent
+    assert not any("gap" in r for r in load_recording(write_csv(tmp_path / "h.csv", t, x)).repairs)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -162,3 +163,21 @@ def test_cli_preprocess_agrees_with_dense_on_dropped_samples_and_flips(tmp_path)
     np.savez(f, t=t, x=np.hstack([p, q]))
     _agree(_cli_table(f, tmp_path), *dense_reference(t, p, q))
     assert any("sign flips" in r for r in load_recording(f).repairs)
+
+
+def test_frame_file_quat_rotation_and_number_list_agree(tmp_path):
+    from pickseg.preprocess.frame import parse_frame
+
+    q = from_axis_angle(np.array([0.2, -0.4, 0.9]), 0.7)
+    q = q / np.linalg.norm(q)
+    (tmp_path / "q.json").write_text(json.dumps({"origin": [0.1, 0.2, 0.3], "quat": list(q)}))
+    (tmp_path / "r.json").write_text(json.dumps({"origin": [0.1, 0.2, 0.3], "rotation": to_matrix(q).tolist()}))
+    (tmp_path / "o.json").write_text(json.dumps({"quat": [2, 0, 0, 0]}))  # origin defaults to 0
+    a, b = parse_frame(str(tmp_path / "q.json")), parse_frame(str(tmp_path / "r.json"))
+    c = parse_frame(",".join(str(v) for v in [0.1, 0.2, 0.3, *q]))
+    for f in (b, c):
+        np.testing.assert_allclose(f.origin, a.origin)
+        np.testing.assert_allclose(abs(np.dot(f.quat, a.quat)), 1.0, atol=1e-12)
+    o = parse_frame(str(tmp_path / "o.json"))
+    np.testing.assert_array_equal(o.origin, 0.0)
+    np.testing.assert_array_equal(o.quat, [1.0, 0, 0, 0])

@@ -190,29 +190,25 @@ class Segmentation:
         """
         if not spans:
             raise ValueError("no segments")
+        if n_samples <= 0:
+            raise ValueError("a segmentation needs at least one sample")
         starts = [0]
         for _, s0, _ in spans[1:]:
             starts.append(int(round(s0 * rate_hz)))
-        starts = [min(max(s, 0), n_samples - 1) for s in starts]
-        segs = []
-        for i, (label, _, _) in enumerate(spans):
-            a = starts[i]
-            b = starts[i + 1] - 1 if i + 1 < len(spans) else n_samples - 1
-            if b < a:  # a zero-length span after rounding: keep one sample
-                b = a
-            segs.append((label, a, b))
-        # repair any overlap introduced by clamping so contiguity holds
-        fixed, nxt = [], 0
-        for label, a, b in segs:
-            a = nxt
-            b = max(b, a)
+        # segments that start at or past the end cannot hold a sample: drop them first
+        kept = [(label, a) for (label, _, _), a in zip(spans, starts) if a <= n_samples - 1]
+        # then make starts strictly increasing (a zero-length span after rounding keeps one
+        # sample), dropping any pushed past the end, and let the last run to the final sample
+        fixed_starts: list[tuple[str, int]] = []
+        for label, a in kept:
+            a = max(a, fixed_starts[-1][1] + 1) if fixed_starts else 0
+            if a > n_samples - 1:
+                break
+            fixed_starts.append((label, a))
+        fixed = []
+        for i, (label, a) in enumerate(fixed_starts):
+            b = fixed_starts[i + 1][1] - 1 if i + 1 < len(fixed_starts) else n_samples - 1
             fixed.append(Segment(label, a, b))
-            nxt = b + 1
-        if fixed[-1].end != n_samples - 1:
-            last = fixed[-1]
-            fixed[-1] = Segment(last.label, last.start, n_samples - 1)
-        while len(fixed) > 1 and fixed[-1].start > n_samples - 1:
-            fixed.pop()
         return cls(fixed, n_samples, rate_hz, method, recording)
 
 

@@ -63,4 +63,15 @@ def _read_all(path: Path) -> bytes:
 
 def _reason(exc: Exception) -> str:
     msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return msg[:120]
+    return shorten(msg)
+
+
+def shorten(msg: str, limit: int = 120) -> str:
+    """``msg`` cut at the last word boundary before ``limit`` characters, marked with "…"."""
+    if len(msg) <= limit:
+        return msg
+    cut = msg[: limit - 1]
+    space = cut.rfind(" ")
+    if space > limit // 2:
+        cut = cut[:space]
+    return cut.rstrip(" ,;:(") + "…"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,8 @@ _KEYS = ("t", "x", "p")
 
 def load_npz(path: Path) -> Recording:
     """Read an .npz archive holding ``t`` and ``x`` (``allow_pickle=False``: no code runs)."""
+    if path.is_file() and not zipfile.is_zipfile(path) and not _is_npy(path):
+        raise PicksegError(path, "not an .npz (zip) archive")
     try:
         archive = np.load(path, allow_pickle=False)
     except Exception as exc:  # noqa: BLE001 - zipfile/zlib/pickle-refusal errors on bad files
@@ -28,3 +31,9 @@ def load_npz(path: Path) -> Recording:
     except Exception as exc:  # noqa: BLE001 - a damaged or pickled member
         raise PicksegError(path, f"not a readable .npz archive ({_reason(exc)})") from None
     return arrays_to_recording(path, data)
+
+
+def _is_npy(path: Path) -> bool:
+    """A bare ``.npy`` array (refused below with its own message)."""
+    with open(path, "rb") as fh:
+        return fh.read(6) == b"\x93NUMPY"

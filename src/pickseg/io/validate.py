@@ -29,6 +29,7 @@ ZERO_NORM = 1e-9
 MAX_ABS_POSITION = 1e6  # metres; beyond this the numbers are not a pose (and overflow the kernel)
 MAX_DURATION_S = 6 * 3600.0  # six hours; longer usually means t is in milliseconds
 MAX_MEDIAN_STEP_S = 0.25  # a pose logger samples far faster; slower usually means milliseconds
+MAX_TIME_GAP_S = 1.0  # a hole in the time stamps longer than this is reported (the kernel fills it)
 
 
 def numeric_array(path: Path | None, name: str, value: object) -> np.ndarray:
@@ -109,6 +110,11 @@ def build_recording(path: Path | None, t: np.ndarray, x: np.ndarray, repairs: li
     if step > MAX_MEDIAN_STEP_S:
         raise PicksegError(path, f"samples are {step:.3g} s apart (median), far slower than a pose logger; "
                                  "t must be in seconds (is it in milliseconds?)")
+    gaps = np.diff(t)
+    long_gaps = gaps[gaps > MAX_TIME_GAP_S]
+    if len(long_gaps):
+        repairs.append(f"{len(long_gaps)} gap(s) in the time stamps, the longest {float(long_gaps.max()):.3g} s: "
+                       "interpolated across")
     return Recording(t=t, p=p, q=q, path=path, repairs=repairs)
 
 

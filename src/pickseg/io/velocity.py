@@ -15,6 +15,7 @@ from .validate import MIN_DURATION_S, MIN_SAMPLES
 
 HEADER = ("t",) + CHANNELS
 UNIFORM_TOL = 1e-3  # relative spread of time steps still read as one rate (CSV rounding)
+RATE_TOL = 0.01  # a given rate further than this from the t column's is reported, not used
 
 
 def read_velocity_csv(path: Path, rate_hz: float = 20.0, table: Table | None = None) -> Motion:
@@ -57,7 +58,10 @@ def _rate_from_time(path: Path, t: np.ndarray, lines: list[int], fallback: float
     step = float(np.median(dt))
     if np.max(np.abs(dt - step)) > UNIFORM_TOL * step:
         return fallback, f"t column is not uniform; used the given rate {fallback:g} Hz"
-    return 1.0 / step, ""
+    rate = round(1.0 / step, 6)
+    if abs(rate - fallback) > RATE_TOL * rate:
+        return rate, f"used the t column's rate {rate:g} Hz, not the given {fallback:g} Hz"
+    return rate, ""
 
 
 def velocity_csv_text(motion: Motion) -> str:

@@ -41,15 +41,7 @@ def parse_frame(spec: str | None, rec: Recording | None = None) -> Frame | None:
             raise PicksegError(None, "--frame initial needs a recording")
         return Frame(rec.p[0].copy(), rec.q[0].copy())
     if spec.endswith(".json"):
-        try:
-            data = json.loads(Path(spec).read_text())
-            origin = np.asarray(data.get("origin", [0, 0, 0]), float).reshape(3)
-            if "quat" in data:
-                quat = np.asarray(data["quat"], float).reshape(4)
-            else:
-                quat = from_matrix(np.asarray(data["rotation"], float).reshape(3, 3))
-        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-            raise PicksegError(spec, f"not a usable frame file ({exc})") from None
+        origin, quat = _read_frame_file(spec)
     else:
         try:
             vals = [float(x) for x in spec.split(",")]
@@ -63,3 +55,48 @@ def parse_frame(spec: str | None, rec: Recording | None = None) -> Frame | None:
         where = spec if spec.endswith(".json") else None  # a number list is not a file
         raise PicksegError(where, "frame must have a finite origin and a non-zero finite quaternion")
     return Frame(origin, quat / n)
+
+
+def _numbers(spec: str, data: dict, key: str, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """``data[key]`` as a finite float array of ``shape``, or a plain refusal naming the key."""
+    def ok(v, dims) -> bool:  # nested JSON lists of real numbers (no strings, no booleans)
+        if not dims:
+            return isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < 1e300
+        return isinstance(v, list) and len(v) == dims[0] and all(ok(e, dims[1:]) for e in v)
+
+    if not ok(data[key], shape):
+        raise PicksegError(spec, f"{key} must be {what}")
+    return np.asarray(data[key], dtype=float)
+
+
+def _read_frame_file(spec: str) -> tuple[np.ndarray, np.ndarray]:
+    """``{"origin": [3 numbers], "quat": [4 numbers]}`` or ``"rotation"`` (3×3); origin defaults to 0."""
+    path = Path(spec)
+    if not path.exists():
+        raise PicksegError(spec, "no such file")
+    if path.is_dir():
+        raise PicksegError(spec, "is a directory")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise PicksegError(spec, "not a UTF-8 text file") from None
+    except OSError as exc:
+        raise PicksegError(spec, f"cannot read ({(exc.strerror or str(exc)).lower()})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PicksegError(spec, f"not JSON: {exc.msg.lower()} at line {exc.lineno} column {exc.colno}") from None
+    if not isinstance(data, dict):
+        raise PicksegError(spec, 'must be a JSON object like {"origin": [x, y, z], "quat": [w, x, y, z]}')
+    origin = (_numbers(spec, data, "origin", (3,), "3 finite numbers (metres)")
+              if "origin" in data else np.zeros(3))
+    if "quat" in data:
+        quat = _numbers(spec, data, "quat", (4,), "4 finite numbers (w, x, y, z)")
+    elif "rotation" in data:
+        rot = _numbers(spec, data, "rotation", (3, 3), "a 3×3 matrix of finite numbers")
+        if not np.allclose(rot.T @ rot, np.eye(3), atol=1e-3) or np.linalg.det(rot) < 0:
+            raise PicksegError(spec, "rotation is not a rotation matrix (orthonormal, determinant +1)")
+        quat = from_matrix(rot)
+    else:
+        raise PicksegError(spec, "has neither quat (4 numbers) nor rotation (3×3)")
+    return origin, quat
