@@ -75,6 +75,7 @@ def registry(monkeypatch):
         return HalfSegmenter(**params) if name == "half" else real(name, **params)
 
     monkeypatch.setattr(segmenters, "get_segmenter", fake)
+    monkeypatch.setattr(segmenters, "METHODS", (*segmenters.METHODS, "half"))
     HalfSegmenter.calls = 0
 
 
@@ -171,8 +172,12 @@ def test_feedback_is_scored_without_its_validation_recordings(dataset, tmp_path,
         learner = make_segmenter(first="twist", second="pull")
         return {name: learner.predict(m) for name, m, _ in tests if name not in validation}
 
+    from pickseg.segmenters.llm import protocol
+
     monkeypatch.setitem(sys.modules, "pickseg.segmenters.llm.protocol",
-                        types.SimpleNamespace(feedback_protocol=fake_protocol))
+                        types.SimpleNamespace(feedback_protocol=fake_protocol,
+                                              in_validation=protocol.in_validation,
+                                              recording_stem=protocol.recording_stem))
     spec = MethodSpec("half", {"approach": "feedback"}, "fb")
     spec.name = "llm"  # a feedback spec, but built by the fake registry below
     monkeypatch.setattr(segmenters, "get_segmenter",
@@ -219,13 +224,77 @@ def test_cli_bad_dataset_exits_2(tmp_path, capsys, monkeypatch):
     assert rc == 2 and "missing" in err and "Traceback" not in err
 
 
-def test_cli_failing_prediction_exits_1(dataset, tmp_path, monkeypatch, capsys):
+def test_cli_failing_prediction_exits_2_and_still_reports(dataset, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(segmenters, "get_segmenter", lambda name, **kw: HalfSegmenter(fail_on="seq_01"))
     rc = cli_main(monkeypatch, ["evaluate", str(dataset), "--method", "half", "--out", str(tmp_path / "o"),
                                 "--no-progress", "--no-plots"])
     captured = capsys.readouterr()
-    assert rc == 1 and "seq_01: RuntimeError: boom (method half)" in captured.err
+    assert rc == 2 and "seq_01: RuntimeError: boom (method half)" in captured.err
     assert re.search(r"seq_01 .*no prediction: half", captured.out)
+    errors = [ln for ln in captured.err.splitlines() if ln.startswith("pickseg: error:")]
+    assert errors == [f"pickseg: error: 1 of 3 recordings failed (see {tmp_path / 'o' / 'report.md'})"]
+    assert (tmp_path / "o" / "report.md").is_file() and "Traceback" not in captured.err
+
+
+def test_cli_unknown_method_is_one_clean_line(dataset, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)  # a bar would be drawn
+    rc = cli_main(monkeypatch, ["evaluate", str(dataset), "--method", "nope", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith("pickseg: error: unknown method 'nope' (choose from ")
+    assert not (tmp_path / "o").exists()  # refused before anything ran
+
+
+def test_expand_methods_refuses_unknown_names_first():
+    with pytest.raises(ValueError, match=r"unknown method 'nope', 'nah' \(choose from rules, "):
+        expand_methods(["rules", "nope", "nah"])
+
+
+def test_progress_bar_is_off_when_stderr_is_not_a_terminal(monkeypatch):
+    from pickseg.evaluate.predict import progress_bar
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False, raising=False)
+    with progress_bar(5, "m", True) as bar:
+        assert bar.disable
+
+
+def test_dotted_recording_names_stay_apart(tmp_path):
+    from pickseg.evaluate.runner import resolve_validation
+    from pickseg.segmenters.llm.protocol import in_validation, recording_stem
+
+    assert recording_stem("data/run.1.MAT") == "run.1" and recording_stem("run.1") == "run.1"
+    assert recording_stem("a.b.npz") == "a.b" and recording_stem("x.Csv") == "x"
+    assert in_validation("run.1", ["run.1.mat"]) and not in_validation("run.2", ["run.1"])
+    cases = [types.SimpleNamespace(name=n) for n in ("run.1", "run.2", "run.3")]
+    assert resolve_validation(cases, ["run.2", "run.3.mat"]) == ["run.2", "run.3"]
+
+
+def test_feedback_keeps_dotted_names_apart(tmp_path, monkeypatch):
+    root = tmp_path / "ds"
+    (root / "train").mkdir(parents=True)
+    (root / "test").mkdir()
+    write_recording(root / "train" / "pull.1.npz", [("pull", 0.0, 4.0)])
+    for i in (1, 2, 3):
+        write_recording(root / "test" / f"run.{i}.npz", [("twist", 0.0, 2.0), ("pull", 2.0, 4.0)])
+    seen = {}
+
+    def fake_protocol(make_segmenter, train, tests, validation=()):
+        seen["validation"] = validation
+        learner = make_segmenter()
+        return {name + ".npz": learner.predict(m) for name, m, _ in tests if name not in validation}
+
+    from pickseg.segmenters.llm import protocol
+
+    monkeypatch.setitem(sys.modules, "pickseg.segmenters.llm.protocol",
+                        types.SimpleNamespace(feedback_protocol=fake_protocol,
+                                              in_validation=protocol.in_validation,
+                                              recording_stem=protocol.recording_stem))
+    spec = MethodSpec("half", {"approach": "feedback"}, "fb")
+    spec.name = "llm"
+    monkeypatch.setattr(segmenters, "get_segmenter", lambda name, approach=None, **kw: HalfSegmenter(**kw))
+    res = evaluate_dataset(root, [spec], tmp_path / "o", progress=False, validation=["run.1"], plots=False)
+    assert seen["validation"] == ("run.1",) and not res.failures
+    assert set(res.scores["fb"]) == {"run.2", "run.3"}
 
 
 def test_unknown_method_is_a_clear_error(dataset, tmp_path):

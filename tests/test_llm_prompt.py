@@ -196,3 +196,25 @@ def test_prompt_dir_overrides_a_template(tmp_path, target):
     assert "Rules:" in system  # the other templates come from the package
     with pytest.raises(PicksegError, match="not a directory"):
         Templates(tmp_path / "missing")
+
+
+def test_context_window_advice_depends_on_the_encoding(target):
+    with pytest.raises(PicksegError, match="does not fit") as raw:
+        PromptBuilder("A", "raw").fit(target, CountingBackend(600), 400)
+    assert "--encoding summary" in raw.value.message
+    with pytest.raises(PicksegError, match="does not fit") as summary:
+        PromptBuilder("A", "summary").fit(target, CountingBackend(500), 400)
+    assert "--encoding summary" not in summary.value.message
+    assert "larger context window" in summary.value.message and "--llm-context" in summary.value.message
+
+
+def test_reductions_shrink_examples_per_label_in_order(train):
+    b = PromptBuilder("B", "raw", examples=train)
+    plans = list(b._reductions(b.base_plan()))
+    steps = [(p.example_encoding, p.example_step, p.per_label) for p in plans]
+    per = b.base_plan().per_label
+    fewer = [k for k in (3, 2, 1) if k < per]
+    assert steps == ([("raw", 1, per)] + [("raw", s, per) for s in (2, 4, 8)]
+                     + [("raw", 8, k) for k in fewer] + [("summary", 1, per)]
+                     + [("summary", 1, k) for k in fewer] + steps[len(steps) - 5:])
+    assert [p.series_step for p in plans[-5:]] == [2, 3, 4, 6, 8]

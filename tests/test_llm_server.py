@@ -383,3 +383,54 @@ def test_feedback_protocol_corrects_validation_and_scores_the_rest(server, train
     assert last.count("Your answer: " + PAPER) == 2  # seq_01 and seq_05 corrected
     assert "Correct answer: twist (Index 0–80), pull (Index 81–170)" in last
     assert len(server.requests) == 6
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--llm-max-tokens", "0", "must be a positive integer, got 0"),
+    ("--llm-retries", "-3", "must be 0 or more, got -3"),
+    ("--llm-timeout", "-1", "must be a positive number of seconds, got -1"),
+    ("--llm-concurrency", "0", "must be a positive integer, got 0"),
+    ("--llm-context", "0", "must be a positive integer, got 0"),
+    ("--llm-max-tokens", "many", "'many' is not an integer"),
+    ("--approach", "A,B", "segment takes one approach"),
+])
+def test_cli_refuses_nonsense_llm_options(tmp_path, capsys, option, value, message):
+    from pickseg.cli import main
+
+    with pytest.raises(SystemExit) as exit_:  # argparse refuses it before anything runs
+        main(["segment", str(tmp_path / "rec.mat"), "--method", "llm", option, value])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exit_.value.code == 2 and len(err) == 1, err
+    assert err[0].startswith(f"pickseg: error: argument {option}: ") and message in err[0]
+
+
+def test_llm_options_accept_sensible_values():
+    import argparse
+
+    from pickseg.segmenters.llm.cli_options import (
+        add_llm_args,
+        approaches_from_args,
+        llm_params_from_args,
+    )
+
+    p = argparse.ArgumentParser()
+    add_llm_args(p, multiple=True)
+    args = p.parse_args(["--approach", "A,B", "--llm-retries", "0", "--llm-timeout", "2.5",
+                         "--llm-max-tokens", "1", "--llm-concurrency", "1"])
+    assert approaches_from_args(args) == ["A", "B"]
+    params = llm_params_from_args(args)
+    assert (params["max_retries"], params["timeout"], params["max_tokens"], params["concurrency"]) == (0, 2.5, 1, 1)
+
+
+def test_feedback_protocol_keeps_dotted_names_apart(server, train, target):
+    from functools import partial
+
+    from pickseg.segmenters.llm.protocol import feedback_protocol
+
+    server.reply(PAPER)
+    truth = Segmentation([Segment("twist", 0, 80), Segment("pull", 81, 170)], 171, 20.0)
+    tests = [(f"run.{i}.mat", target, truth) for i in range(1, 5)]
+    make = partial(LLMSegmenter, llm="openai:test-model", base_url=server.url, no_cache=True)
+    preds = feedback_protocol(make, train, tests, validation=("run.1", "run.3.MAT"))
+    assert sorted(preds) == ["run.2.mat", "run.4.mat"]
+    assert server.requests[-1]["json"]["messages"][0]["content"].count("Your answer: " + PAPER) == 2

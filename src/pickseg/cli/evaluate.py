@@ -24,8 +24,8 @@ writes (under --out, default DATASET/eval):
   predictions/METHOD/NAME.json
                    cached predictions: a re-run reuses them (resumable) unless --force
 
-exit status: 0 all scored; 1 some predictions failed (the rest are scored and reported);
-2 bad input (unreadable dataset or test recording, bad option).
+exit status: 0 all scored; 2 bad input (unreadable dataset, bad option) or some recordings
+failed (unreadable or not predicted: the others are still scored and report.md written).
 
 examples:
   pickseg evaluate data/ --method rules,examples
@@ -94,7 +94,7 @@ def add_parser(sub, name, help_text):
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default DATASET/eval)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="recordings segmented in parallel processes (default 1; the LLM uses "
-                        "its own --concurrency instead)")
+                        "its own --llm-concurrency instead)")
     p.add_argument("--instruction", metavar="TEXT", default=None,
                    help="guided method: the sentence naming the primitives of every test recording")
     p.add_argument("--force", action="store_true", help="recompute cached predictions")
@@ -121,14 +121,19 @@ def print_result(result, out=None) -> None:
 
 
 def report_failures(result) -> int:
-    """Warn per failure; 2 if a recording could not be read, 1 if only predictions failed."""
+    """Warn per failure, then one summary line; 2 if any recording failed (CONTRACTS §4), else 0.
+
+    The report is written and the other recordings scored either way.
+    """
     for f in result.failures:
         warn(f"{f.recording}: {f.error}" + ("" if f.method == "*" else f" (method {f.method})"))
     if not result.failures:
         return 0
-    print(f"pickseg: error: {len(result.failures)} recording(s) failed; the others are scored "
-          f"in {result.files.get('report', result.out_dir)}", file=sys.stderr)
-    return 2 if any(f.method == "*" for f in result.failures) else 1
+    failed = {f.recording for f in result.failures}
+    total = len({c.name for c in result.cases} | {f.recording for f in result.failures if f.method == "*"})
+    where = result.files.get("report", result.out_dir)
+    print(f"pickseg: error: {len(failed)} of {total} recordings failed (see {where})", file=sys.stderr)
+    return 2
 
 
 def run(args: argparse.Namespace) -> int:

@@ -62,8 +62,14 @@ def expand_methods(
 ) -> list[MethodSpec]:
     """Command-line names → specs; ``llm`` becomes one spec per approach (default C).
 
-    Raises ValueError on an unknown approach or a duplicate method.
+    Raises ValueError on an unknown method or approach or a duplicate method, before anything runs.
     """
+    from .. import segmenters
+
+    unknown = [m for m in methods if m not in segmenters.METHODS]
+    if unknown:
+        raise ValueError(f"unknown method {', '.join(map(repr, unknown))} "
+                         f"(choose from {', '.join(segmenters.METHODS)})")
     out: list[MethodSpec] = []
     for name in methods:
         if name != "llm":

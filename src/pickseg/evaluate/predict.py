@@ -78,7 +78,8 @@ def error_text(exc: BaseException) -> str:
 def progress_bar(total: int, desc: str, enabled: bool):
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit="rec", file=sys.stderr, disable=not enabled or total == 0,
+    return tqdm(total=total, desc=desc, unit="rec", file=sys.stderr, disable=not enabled or total == 0
+                or not getattr(sys.stderr, "isatty", lambda: False)(),
                 leave=False, dynamic_ncols=True)
 
 

@@ -64,8 +64,19 @@ class EvaluationResult:
         return not self.failures
 
 
+def _validation_matcher():
+    """The feedback protocol's name matching (one definition for both), imported when needed:
+    only feedback runs use it, and the LLM package is optional for evaluation."""
+    try:
+        from ..segmenters.llm.protocol import in_validation, recording_stem
+    except ImportError as exc:
+        raise PicksegError(None, f"the feedback approach is unavailable ({exc})") from None
+    return in_validation, recording_stem
+
+
 def resolve_validation(cases: Sequence[Case], validation: Sequence[str | int] | None) -> list[str]:
     """Validation names from names/stems or 1-based sequence numbers (default: the paper's)."""
+    _, recording_stem = _validation_matcher()
     names = [c.name for c in cases]
     if validation is None:  # the paper's starred sequences: by name (seq_01 …), else by position
         picked = [f"seq_{i:02d}" for i in PAPER_VALIDATION if f"seq_{i:02d}" in names]
@@ -79,8 +90,8 @@ def resolve_validation(cases: Sequence[Case], validation: Sequence[str | int] | 
             if not 1 <= i <= len(names):
                 raise PicksegError(None, f"validation sequence {i} is out of range 1..{len(names)}")
             out.append(names[i - 1])
-        elif Path(s).stem in names:
-            out.append(Path(s).stem)
+        elif recording_stem(s) in names:
+            out.append(recording_stem(s))
         else:
             raise PicksegError(None, f"validation recording {s!r} is not among the test recordings")
     return list(dict.fromkeys(out))
@@ -111,7 +122,11 @@ def run_method(
         "method": spec.name, "params": public_params(spec.params), "input": options.to_dict(),
         "train": train_digest, "validation": list(validation) if spec.is_feedback else None})
     run, failures = MethodRun(spec), []
-    targets = [c for c in cases if not (spec.is_feedback and c.name in validation)]
+    if spec.is_feedback:
+        in_validation, _ = _validation_matcher()
+        targets = [c for c in cases if not in_validation(c.name, validation)]
+    else:
+        targets = list(cases)
     todo = []
     for case in targets:
         hit = None if force else cache.get(case.name, len(case.motion), case.digest)
@@ -156,6 +171,7 @@ def _run_feedback(spec: MethodSpec, train: list[Example], cases: list[Case],
         from ..segmenters.llm.protocol import feedback_protocol
     except ImportError as exc:
         raise PicksegError(None, f"the feedback approach is unavailable ({exc})") from None
+    in_validation, recording_stem = _validation_matcher()
     build, made = _make(spec), []
 
     def make(**kw):  # the protocol passes approach= and corrections=; keep each for its usage
@@ -170,7 +186,7 @@ def _run_feedback(spec: MethodSpec, train: list[Example], cases: list[Case],
         raise
     except Exception as exc:  # noqa: BLE001 - report against every recording it should predict
         return {c.name: (None, f"feedback protocol failed: {error_text(exc)}")
-                for c in cases if c.name not in validation}
+                for c in cases if not in_validation(c.name, validation)}
     n = max(1, len(preds))
     info: dict = {"elapsed_s": round((time.perf_counter() - t0) / n, 4), "protocol": "feedback",
                   "validation": list(validation)}
@@ -183,7 +199,7 @@ def _run_feedback(spec: MethodSpec, train: list[Example], cases: list[Case],
     by_stem = {c.name: c for c in cases}
     results = {}
     for name, pred in preds.items():
-        stem = Path(name).name.split(".")[0]
+        stem = recording_stem(name)
         case = by_stem.get(stem)
         if case is None:
             continue

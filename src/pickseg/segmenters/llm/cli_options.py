@@ -16,6 +16,42 @@ def _approaches(text: str) -> str:
             f"{text!r}: choose from {', '.join(APPROACHES)} (comma-separated where several)") from None
 
 
+def _int_at_least(minimum: int, what: str):
+    """An argparse ``type=`` reading an integer of at least ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {value}")
+        return value
+    return parse
+
+
+_positive_int = _int_at_least(1, "a positive integer")
+_non_negative_int = _int_at_least(0, "0 or more")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
+    return value
+
+
+def _single_approach(text: str) -> str:
+    value = _approaches(text)
+    if "," in value:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: segment takes one approach ({', '.join(APPROACHES)}); "
+            "'pickseg evaluate' compares several")
+    return value
+
+
 def add_llm_args(parser: argparse.ArgumentParser, multiple: bool = False) -> None:
     """Add the ``--method llm`` options; ``multiple`` lets ``--approach`` name several (evaluate)."""
     g = parser.add_argument_group("language model (--method llm)")
@@ -26,7 +62,7 @@ def add_llm_args(parser: argparse.ArgumentParser, multiple: bool = False) -> Non
     g.add_argument("--llm-base-url", default=None, metavar="URL",
                    help="server for openai:MODEL, e.g. http://localhost:11434/v1 (Ollama); "
                         "overrides OPENAI_BASE_URL")
-    g.add_argument("--approach", type=_approaches, default="C", metavar="A|B|C|feedback",
+    g.add_argument("--approach", type=_approaches if multiple else _single_approach, default="C", metavar="A|B|C|feedback",
                    help="the paper's teaching: A (Table I explanation), B (example recordings), "
                         "C (both), feedback (C plus stored corrections)"
                         + ("; several, comma-separated, e.g. A,B,C,feedback" if multiple else "")
@@ -43,22 +79,22 @@ def add_llm_args(parser: argparse.ArgumentParser, multiple: bool = False) -> Non
                    help="SQLite call log (default $PICKSEG_HOME/llm-log.sqlite3, PICKSEG_HOME=~/.pickseg)")
     g.add_argument("--feedback-store", default=None, metavar="PATH",
                    help="corrections for --approach feedback (default $PICKSEG_HOME/feedback.sqlite3)")
-    g.add_argument("--llm-context", type=int, default=None, metavar="TOKENS",
+    g.add_argument("--llm-context", type=_positive_int, default=None, metavar="TOKENS",
                    help="the model's context window, when pickseg does not know it (default 8192 "
                         "for unknown models and for local)")
     g.add_argument("--llm-temperature", type=float, default=0.0, metavar="T",
                    help="sampling temperature of the model (default 0)")
     g.add_argument("--llm-seed", type=int, default=0, metavar="N",
                    help="sampling seed (default 0)")
-    g.add_argument("--llm-max-tokens", type=int, default=400, metavar="N",
+    g.add_argument("--llm-max-tokens", type=_positive_int, default=400, metavar="N",
                    help="longest answer, in tokens (default 400); a truncated JSON answer keeps its "
                         "complete segments")
-    g.add_argument("--llm-timeout", type=float, default=60.0, metavar="S",
+    g.add_argument("--llm-timeout", type=_positive_float, default=60.0, metavar="S",
                    help="seconds per HTTP request before it is retried (default 60)")
-    g.add_argument("--llm-retries", type=int, default=4, metavar="N",
+    g.add_argument("--llm-retries", type=_non_negative_int, default=4, metavar="N",
                    help="retries on 429, 5xx and timeouts, with exponential back-off honouring "
                         "Retry-After (default 4)")
-    g.add_argument("--llm-concurrency", type=int, default=4, metavar="N",
+    g.add_argument("--llm-concurrency", type=_positive_int, default=4, metavar="N",
                    help="requests in flight at once when segmenting many recordings (default 4)")
 
 

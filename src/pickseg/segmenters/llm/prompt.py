@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import dataclass, replace
-from typing import Iterator, Sequence
+from typing import Generator, Iterator, Sequence
 
 from ...errors import PicksegError
 from ...types import LABELS, Motion
@@ -134,9 +134,14 @@ class PromptBuilder:
             if tokens <= budget:
                 notes = self._notes(base, plan, backend.context_window)
                 return Prompt(messages, tokens, plan, notes)
+        if self.encoding == "summary":
+            advice = ("use a model with a larger context window (or, if pickseg underestimates it, "
+                      "give it with --llm-context), or a smaller --llm-max-tokens")
+        else:
+            advice = "use --encoding summary (far fewer tokens) or a model with a larger context window"
         raise PicksegError(motion.path, f"approach {self.approach} does not fit the context window "
                            f"of {backend.context_window} tokens (with {max_tokens} for the answer) "
-                           f"even after {tried} reductions; use a larger model or --encoding summary")
+                           f"even after {tried} reductions; {advice}")
 
     def _reductions(self, base: PromptPlan) -> Iterator[PromptPlan]:
         """Ever smaller plans: examples first, then corrections, then the series."""
@@ -149,23 +154,26 @@ class PromptBuilder:
                 plan = replace(plan, example_step=step)
                 yield plan
             if has_ex:
-                for k in (3, 2, 1):
-                    if k < plan.per_label:
-                        plan = replace(plan, per_label=k)
-                        yield plan
+                plan = yield from self._fewer_per_label(plan)
             plan = replace(plan, example_encoding="summary", example_step=1, per_label=base.per_label)
             yield plan
         if has_ex:
-            for k in (3, 2, 1):
-                if k < plan.per_label:
-                    plan = replace(plan, per_label=k)
-                    yield plan
+            plan = yield from self._fewer_per_label(plan)
         for k in range(len(self.corrections) - 1, -1, -1):
             plan = replace(plan, n_corrections=k)
             yield plan
         if self.encoding == "raw":
             for step in (2, 3, 4, 6, 8):
                 yield replace(plan, series_step=step)
+
+    @staticmethod
+    def _fewer_per_label(plan: PromptPlan) -> Generator[PromptPlan, None, PromptPlan]:
+        """Yield ``plan`` with 3, 2, then 1 examples per label (those below its own); return the last."""
+        for k in (3, 2, 1):
+            if k < plan.per_label:
+                plan = replace(plan, per_label=k)
+                yield plan
+        return plan
 
     def _notes(self, base: PromptPlan, plan: PromptPlan, window: int) -> list[str]:
         if plan == base:

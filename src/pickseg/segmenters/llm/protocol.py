@@ -12,14 +12,26 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from ...feedback import Correction
+from ...io.dataset import RECORDING_SUFFIXES
 from ...types import Motion, Segmentation
 from ..base import Example
 
 VALIDATION = ("seq_01", "seq_05", "seq_10", "seq_14", "seq_16")
 
 
-def _stem(name: str) -> str:
-    return Path(name).name.split(".")[0]
+def recording_stem(name: str) -> str:
+    """The name without its folder and recording suffix (.mat/.csv/.npz, any case); other dots stay.
+
+    ``data/run.1.MAT`` → ``run.1``, ``run.1`` → ``run.1``, so ``run.1`` and ``run.2`` stay apart.
+    """
+    base = Path(str(name)).name
+    suffix = Path(base).suffix
+    return base[: -len(suffix)] if suffix and suffix.lower() in RECORDING_SUFFIXES else base
+
+
+def in_validation(name: str, validation: Sequence[str]) -> bool:
+    """Whether recording ``name`` is one of ``validation`` (both compared by :func:`recording_stem`)."""
+    return recording_stem(name) in {recording_stem(v) for v in validation}
 
 
 def feedback_protocol(
@@ -32,11 +44,10 @@ def feedback_protocol(
 
     ``make_segmenter(approach=..., corrections=...)`` builds an LLM segmenter (e.g. a
     ``functools.partial`` of :class:`LLMSegmenter` with the backend options); ``tests`` are
-    ``(name, motion, truth)``. Validation names match by stem (``seq_01`` matches ``seq_01.mat``).
+    ``(name, motion, truth)``. Validation names match by :func:`recording_stem` (``seq_01`` matches ``seq_01.mat``).
     """
-    wanted = {_stem(v) for v in validation}
-    val = [t for t in tests if _stem(t[0]) in wanted]
-    rest = [t for t in tests if _stem(t[0]) not in wanted]
+    val = [t for t in tests if in_validation(t[0], validation)]
+    rest = [t for t in tests if not in_validation(t[0], validation)]
     first = make_segmenter(approach="C", corrections=[]).fit(train)
     corrections = []
     for name, motion, truth in val:
