@@ -26,9 +26,11 @@ def load_mat(path: Path) -> Recording:
                                  "re-save it with save(FILE, 't', 'x', '-v7') or export a .csv")
     if len(raw) >= 4 and 0 not in raw[:4]:  # v5 (a v4 file starts with zero bytes; scipy's rule)
         try:
-            check_mat5(raw, _VARIABLES)
+            plain = check_mat5(raw, _VARIABLES)
         except MatStructureError as exc:
             raise PicksegError(path, f"not a readable MATLAB v5 file ({exc})") from None
+        if plain:  # the common file: plain numeric t and x, already read and checked
+            return arrays_to_recording(path, plain)
     import scipy.io
 
     try:

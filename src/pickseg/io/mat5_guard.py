@@ -5,6 +5,10 @@ with no imaginary part) makes it read past its buffer and crash the interpreter 
 which no ``except`` can catch (found by the fuzz tests). This walk checks that every element
 fits inside its parent and that the variables we read are plain numeric matrices whose data
 size matches their dimensions, so scipy only ever sees well-formed data for them.
+
+Having checked them, the walk also hands back those plain real matrices, so the common file (a
+logger's ``t`` and ``x``) is read without importing scipy.io at all — a third of the start-up
+time of a one-file command.
 """
 
 from __future__ import annotations
@@ -25,8 +29,20 @@ class MatStructureError(ValueError):
     """The file's element tree is damaged; the message says where."""
 
 
-def check_mat5(raw: bytes, wanted: tuple[str, ...]) -> None:
-    """Raise :class:`MatStructureError` unless the v5 file in ``raw`` is safe for loadmat."""
+# storage type of a numeric element → NumPy type (MATLAB may store doubles as smaller integers)
+_NUMPY = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f8", 12: "i8", 13: "u8"}
+_LOGICAL_FLAG = 1 << 9
+
+
+def check_mat5(raw: bytes, wanted: tuple[str, ...]) -> dict | None:
+    """Raise :class:`MatStructureError` unless the v5 file in ``raw`` is safe for loadmat.
+
+    Returns the wanted variables as float arrays when every one found is a plain real numeric
+    matrix (what loadmat would give, as float64), or None when loadmat should read the file
+    (text, cells, complex or logical data: its conversions and our refusals of them apply).
+    """
+    found: dict = {}
+    plain = True
     if len(raw) < 128:
         raise MatStructureError("file shorter than the 128-byte MAT header")
     endian = {b"IM": "<", b"MI": ">"}.get(raw[126:128])
@@ -45,8 +61,14 @@ def check_mat5(raw: bytes, wanted: tuple[str, ...]) -> None:
             body, mdtype = _inflate(body, endian, pos)
         if mdtype != MI_MATRIX:
             raise MatStructureError(f"top-level element at byte {pos} has type {mdtype}, not a matrix")
-        _check_matrix(body, endian, wanted)
+        got = _check_matrix(body, endian, wanted)
+        if got is not None:
+            name, array = got
+            if array is None or name in found:
+                plain = False
+            found[name] = array
         pos += 8 + nbytes + (0 if compressed else -nbytes % 8)
+    return found if plain else None
 
 
 def _inflate(body: bytes, endian: str, pos: int) -> tuple[bytes, int]:
@@ -86,9 +108,10 @@ def _sub_elements(body: bytes, endian: str) -> list[tuple[int, bytes]]:
     return out
 
 
-def _check_matrix(body: bytes, endian: str, wanted: tuple[str, ...]) -> None:
+def _check_matrix(body: bytes, endian: str, wanted: tuple[str, ...]):
+    """None for a variable we do not read; else (name, float array, or None if not plain)."""
     if not body:
-        return  # an empty matrix element: scipy reads it as an empty array
+        return None  # an empty matrix element: scipy reads it as an empty array
     subs = _sub_elements(body, endian)
     if len(subs) < 3 or subs[0][0] != MI_UINT32 or len(subs[0][1]) != 8 or subs[1][0] != MI_INT32:
         raise MatStructureError("matrix header is not array flags, dimensions, name")
@@ -103,10 +126,10 @@ def _check_matrix(body: bytes, endian: str, wanted: tuple[str, ...]) -> None:
         raise MatStructureError("matrix name is not text")
     name = subs[2][1].decode("latin-1")
     if name not in wanted:
-        return
+        return None
     mclass, complex_ = flags & 0xFF, bool(flags >> 11 & 1)
     if mclass not in _NUMERIC_CLASSES:
-        return  # not numeric: the loader refuses it by class without reading its data
+        return name, None  # not numeric: the loader refuses it by class without reading its data
     data = subs[3:]
     if len(data) != 1 + complex_:
         raise MatStructureError(f"variable {name} has {len(data)} data parts, its flags promise {1 + complex_}")
@@ -116,3 +139,8 @@ def _check_matrix(body: bytes, endian: str, wanted: tuple[str, ...]) -> None:
         if size is None or len(part) != count * size:
             raise MatStructureError(f"variable {name}: data does not match its dimensions "
                                     f"{'×'.join(map(str, dims))}")
+    if complex_ or flags & _LOGICAL_FLAG or len(dims) != 2:
+        return name, None
+    mdtype, part = data[0]
+    values = np.frombuffer(part, dtype=endian + _NUMPY[mdtype]).astype(np.float64)
+    return name, values.reshape(tuple(int(d) for d in dims), order="F")

@@ -42,9 +42,10 @@ def preprocess(
     dt = 1.0 / rate_hz
     m = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
     grid = np.arange(m) * dt
-    p = nadaraya_watson(t, rec.p, grid, sigma_s)
     q, _ = make_continuous(rec.q)
-    q = qnormalize(nadaraya_watson(t, q, grid, sigma_s))
+    # one pass for all seven channels: the kernel weights depend only on the time stamps
+    smooth = nadaraya_watson(t, np.hstack([rec.p, q]), grid, sigma_s)
+    p, q = smooth[:, :3], qnormalize(smooth[:, 3:])
     return Motion(
         t=grid,
         v=linear_velocity(p, dt),
