@@ -246,11 +246,18 @@ def _split_run(e, a, b, peak, min_len, min_gap, rest_level, least) -> list[tuple
         return [(a, b)]
     g0, g1 = cut
     left, right = seg[:g0], seg[g1 + 1 :]
+    # the later piece must be a movement of its own: one that rises and falls, or the run's main
+    # stroke cut short by the next primitive's start (co-articulation)
+    whole = _is_stroke(right) or right.max(initial=0) >= 0.5 * peak
     if not (left.size >= min_len and right.size >= min_len and left.max(initial=0) >= least
-            and right.max(initial=0) >= least and _is_stroke(right)):
+            and right.max(initial=0) >= least and whole):
         return [(a, b)]
     top = a + g1 + 1 + _first_strong(right)
-    split = _extrapolated_onset(e, a + g1 + 1, top, rest_level * peak)
+    # its onset, read against its own peak: walk back from it to the last frame of rest
+    level = 0.04 * e[top]
+    calm = np.flatnonzero(e[a + g0 : top + 1] < level)
+    first_above = a + g0 + int(calm[-1]) + 1 if calm.size else a + g1 + 1
+    split = _extrapolated_onset(e, first_above, top, level)
     split = int(min(max(split, a + g0 + 1), a + g1 + 1))
     if split - a < min_len or b - split + 1 < min_len:
         return [(a, b)]
