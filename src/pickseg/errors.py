@@ -1,7 +1,8 @@
 """The one error type users see.
 
 Every refusal of bad input raises :class:`PicksegError` naming the file; the command line turns
-it into ``pickseg: error: FILE: what is wrong`` and exit status 2, never a traceback.
+it into ``pickseg: error: FILE: what is wrong`` and exit status 2, never a traceback. Harmless
+defects are not errors: loaders repair them and list what they did in ``Recording.repairs``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,3 @@ class PicksegError(Exception):
         self.message = message
         super().__init__(f"{self.path}: {message}" if self.path else message)
 
-
-class PicksegWarning(UserWarning):
-    """A harmless defect that pickseg repaired (the CLI prints it as one line)."""

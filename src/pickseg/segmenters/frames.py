@@ -69,7 +69,7 @@ class FrameSegmenter(Segmenter):
         labels = decode_free(self.loglik(motion, post, f), min_len, self.switch_penalty)
         labels = refine_onsets(motion, labels, min_len, self.onset_threshold)
         labels = absorb_tails(motion, labels)
-        segs = split_repeats(motion, labels, f, min_len, min_gap_s=self.split_gap_s)
+        segs = split_repeats(motion, labels, min_len, min_gap_s=self.split_gap_s)
         conf = segment_confidence(post, segs, f.activity)
         result = Segmentation(
             [Segment(LABELS[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],

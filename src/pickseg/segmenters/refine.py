@@ -14,7 +14,6 @@ from dataclasses import replace
 import numpy as np
 
 from ..types import LABELS, Motion
-from .features import Frames
 
 # index of the class in LABELS -> function of (v, w) giving its characteristic magnitude
 _PULL, _SLIDE, _SWING, _TILT, _TWIST = (LABELS.index(n) for n in ("pull", "slide", "swing", "tilt", "twist"))
@@ -209,7 +208,6 @@ def absorb_tails(motion: Motion, labels: np.ndarray, max_len_s: float = 1.2, hea
 def split_repeats(
     motion: Motion,
     labels: np.ndarray,
-    feats: Frames,
     min_len: int,
     rest_level: float = 0.12,
     min_gap_s: float = 0.2,
