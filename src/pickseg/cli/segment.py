@@ -63,7 +63,7 @@ def add_parser(sub, name, help_text):
 
 
 def build_segmenter(args: argparse.Namespace):
-    """The fitted segmenter the options describe (shared by segment and the web page)."""
+    """The fitted segmenter the options of ``pickseg segment`` describe."""
     from ..errors import PicksegError
     from ..segmenters import DEFAULT_METHOD, get_segmenter
     from ..segmenters.training import load_examples
@@ -102,10 +102,6 @@ def build_segmenter(args: argparse.Namespace):
     examples = []
     if args.examples:
         examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
-    elif method == "llm" and getattr(args, "approach", "A") not in ("A",):
-        from ..segmenters.default_examples import default_examples
-
-        examples = default_examples()
     return seg.fit(examples)
 
 

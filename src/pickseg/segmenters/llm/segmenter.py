@@ -77,8 +77,17 @@ class LLMSegmenter(Segmenter):
 
     # -- estimator API ----------------------------------------------------------------------
     def fit(self, examples: Sequence[Example] = ()) -> "LLMSegmenter":
-        """Keep the labelled examples (the 25 train recordings) for approaches B, C, feedback."""
-        self.examples_ = list(examples)
+        """Keep the labelled examples (the 25 train recordings) for approaches B, C, feedback.
+
+        With none given, those approaches show pickseg's built-in demonstrations, as the
+        examples method learns from them.
+        """
+        examples = list(examples)
+        if not examples and check_approach(self.approach) != "A":
+            from ..default_examples import default_examples
+
+            examples = default_examples()
+        self.examples_ = examples
         self._builder = None
         return self
 
