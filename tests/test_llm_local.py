@@ -6,12 +6,12 @@ import importlib.util
 
 import numpy as np
 import pytest
+from _examples import single_primitive_examples
 
-from pickseg.segmenters.base import Example
 from pickseg.segmenters.llm import LLMSegmenter
 from pickseg.segmenters.llm.backends import make_backend
 from pickseg.segmenters.llm.prompt import PromptBuilder
-from pickseg.types import LABELS, Motion, Segment, Segmentation
+from pickseg.types import LABELS, Motion
 
 pytestmark = [
     pytest.mark.slow,
@@ -37,11 +37,7 @@ def motion_of(label, n, rng):
 @pytest.fixture(scope="module")
 def data():
     rng = np.random.default_rng(0)
-    train = []
-    for label in LABELS:
-        for _ in range(5):
-            m = motion_of(label, int(rng.integers(120, 200)), rng)
-            train.append(Example(m, Segmentation([Segment(label, 0, len(m) - 1)], len(m), 20.0)))
+    train = single_primitive_examples(motion_of, rng, (120, 200))
     parts = [motion_of(lab, n, rng) for lab, n in (("twist", 63), ("tilt", 50), ("pull", 58))]
     target = Motion(np.arange(171) / 20.0, np.vstack([p.v for p in parts]),
                     np.vstack([p.w for p in parts]), 20.0)

@@ -6,10 +6,10 @@ import re
 
 import numpy as np
 import pytest
+from _examples import single_primitive_examples
 
 from pickseg.errors import PicksegError
 from pickseg.feedback import Correction
-from pickseg.segmenters.base import Example
 from pickseg.segmenters.llm.backends import Backend
 from pickseg.segmenters.llm.encoding import encode
 from pickseg.segmenters.llm.prompt import PromptBuilder
@@ -48,12 +48,7 @@ def motion_of(label, n, rng):
 @pytest.fixture(scope="module")
 def train():
     rng = np.random.default_rng(0)
-    out = []
-    for label in LABELS:
-        for _ in range(5):
-            m = motion_of(label, int(rng.integers(120, 200)), rng)  # 6–10 s, as in the paper
-            out.append(Example(m, Segmentation([Segment(label, 0, len(m) - 1)], len(m), 20.0)))
-    return out
+    return single_primitive_examples(motion_of, rng, (120, 200))  # 6–10 s, as in the paper
 
 
 @pytest.fixture(scope="module")

@@ -13,12 +13,12 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
 import pytest
+from _examples import single_primitive_examples
 
 from pickseg.errors import PicksegError
-from pickseg.segmenters.base import Example
 from pickseg.segmenters.llm import LLMSegmenter
 from pickseg.segmenters.llm.backends import make_backend
-from pickseg.types import LABELS, Motion, Segment, Segmentation
+from pickseg.types import Motion, Segment, Segmentation
 
 TABLE_I_PULL = "Translation along x-axis, without significant rotation"
 
@@ -111,12 +111,7 @@ def motion_of(label: str, n: int, rng) -> Motion:
 @pytest.fixture
 def train():
     rng = np.random.default_rng(1)
-    out = []
-    for label in LABELS:
-        for _ in range(5):
-            m = motion_of(label, int(rng.integers(60, 90)), rng)
-            out.append(Example(m, Segmentation([Segment(label, 0, len(m) - 1)], len(m), 20.0)))
-    return out
+    return single_primitive_examples(motion_of, rng, (60, 90))
 
 
 @pytest.fixture
