@@ -1,4 +1,4 @@
-"""``make_dataset`` and ``pickseg synth``: the CONTRACTS §2 layout on disk."""
+"""``make_dataset`` and ``pickseg synth``: the dataset layout of docs/formats.md on disk."""
 
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ it say how pickseg does on recordings it was never tuned on:
   bursts of 5–20, quaternion sign flips (random switches, or a logger that keeps qw ≥ 0), a
   clock offset (sometimes UNIX epoch time), and a fruit frame misaligned by up to 15°.
 
-Ground truth (CONTRACTS §2): an internal boundary is the onset of the next primitive's hand
+Ground truth (docs/formats.md, Labels and sidecars): an internal boundary is the onset of the next primitive's hand
 command, i.e. when the farmer presses the button, also when that primitive starts during the
 previous one (co-articulation) or after a pause (the pause belongs to the earlier segment).
 Rests at the ends belong to the first and last segment. Two primitives of one kind in a row are

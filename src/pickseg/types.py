@@ -18,7 +18,7 @@ LABELS: tuple[str, ...] = ("pull", "slide", "swing", "tilt", "twist")
 LABEL_INDEX = {name: i for i, name in enumerate(LABELS)}
 
 CHANNELS: tuple[str, ...] = ("p_1", "p_2", "p_3", "w_1", "w_2", "w_3")
-"""Column names of the velocity table (CONTRACTS §1)."""
+"""Column names of the velocity table (docs/formats.md, Inputs)."""
 
 
 @dataclass
@@ -99,7 +99,7 @@ class Segment:
 
 @dataclass
 class Segmentation:
-    """A contiguous labelling of a whole motion (CONTRACTS §3)."""
+    """A contiguous labelling of a whole motion (docs/formats.md, Output)."""
 
     segments: list[Segment]
     n_samples: int
@@ -183,7 +183,7 @@ class Segmentation:
         cls, spans: list[tuple[str, float, float]], n_samples: int, rate_hz: float,
         method: str = "truth", recording: str = "",
     ) -> "Segmentation":
-        """Build from (label, start_s, end_s) spans, e.g. a labels sidecar (CONTRACTS §2).
+        """Build from (label, start_s, end_s) spans, e.g. a labels sidecar (docs/formats.md, Labels and sidecars).
 
         Boundaries are rounded to the nearest sample; the first segment starts at 0 and the
         last ends at the final sample whatever the sidecar says, so the result always covers.

@@ -121,7 +121,7 @@ def print_result(result, out=None) -> None:
 
 
 def report_failures(result) -> int:
-    """Warn per failure, then one summary line; 2 if any recording failed (CONTRACTS §4), else 0.
+    """Warn per failure, then one summary line; 2 if any recording failed (docs/formats.md, Exit codes), else 0.
 
     The report is written and the other recordings scored either way.
     """

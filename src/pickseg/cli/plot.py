@@ -35,7 +35,7 @@ def add_parser(sub, name, help_text):
                    help="ground-truth labels file (default: the recording's NAME.labels.json)")
     p.add_argument("--no-labels", action="store_true", help="do not show the ground truth")
     p.add_argument("--segments", metavar="PRED.json", action="append", default=[],
-                   help="a segmentation (CONTRACTS §3 JSON) to show; may be repeated")
+                   help="a segmentation (docs/formats.md, Output JSON) to show; may be repeated")
     p.add_argument("--method", metavar="M", default=None,
                    help="also segment the recording with method M (rules, examples, guided, llm)")
     p.add_argument("--examples", metavar="DIR", default=None,
@@ -46,7 +46,7 @@ def add_parser(sub, name, help_text):
 
 
 def read_segmentation(path: Path, n_samples: int, rate_hz: float):
-    """A CONTRACTS §3 file, checked against the motion it is drawn over."""
+    """A segmentation JSON (docs/formats.md, Output), checked against the motion it is drawn over."""
     import json
 
     from ..errors import PicksegError
@@ -57,7 +57,7 @@ def read_segmentation(path: Path, n_samples: int, rate_hz: float):
     except OSError as exc:
         raise PicksegError(path, f"cannot read ({exc.strerror or exc})") from None
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise PicksegError(path, f"not a segmentation JSON (CONTRACTS §3): {exc}") from None
+        raise PicksegError(path, f"not a segmentation JSON (docs/formats.md, Output): {exc}") from None
     if seg.n_samples != n_samples or abs(seg.rate_hz - rate_hz) > 1e-9:
         raise PicksegError(path, f"covers {seg.n_samples} samples at {seg.rate_hz:g} Hz but the recording "
                                  f"has {n_samples} at {rate_hz:g} Hz (use the same --rate)")

@@ -8,7 +8,7 @@ import sys
 from .common import add_input_args
 
 DESCRIPTION = """\
-Turn a pose recording into the paper's velocity table (CONTRACTS §1):
+Turn a pose recording into the paper's velocity table (docs/formats.md, Inputs):
 
   1. Nadaraya-Watson kernel regression of the poses onto a uniform grid (default 20 Hz):
        y(t) = sum_i K(t - t_i) y_i / sum_i K(t - t_i),  K(u) = exp(-u^2 / (2 sigma^2)),

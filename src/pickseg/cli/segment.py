@@ -1,4 +1,4 @@
-"""pickseg segment: recordings in, segmentations out (CONTRACTS §3)."""
+"""pickseg segment: recordings in, segmentations out (docs/formats.md, Output)."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ methods:
 def add_parser(sub, name, help_text):
     p = sub.add_parser(name, help=help_text, description=(
         "Segment each recording into primitive actions (pull, slide, swing, tilt, twist). Prints "
-        "the paper's form 'twist (Index 0–62), pull (Index 63–170)' or the JSON of CONTRACTS §3; "
+        "the paper's form 'twist (Index 0–62), pull (Index 63–170)' or the JSON object of docs/formats.md (Output); "
         "with --out, writes DIR/NAME.json per recording (atomically; existing outputs are kept "
         "unless --force, so an interrupted batch resumes)."),
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)

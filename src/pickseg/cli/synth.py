@@ -1,4 +1,4 @@
-"""``pickseg synth OUTDIR``: write a synthetic dataset in the layout of CONTRACTS §2."""
+"""``pickseg synth OUTDIR``: write a synthetic dataset in the dataset layout of docs/formats.md."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Resumable predictions: ``OUT/predictions/<method-label>/<NAME>.json``.
 
-Each file is the CONTRACTS §3 object plus a ``cache`` key recording what produced it (method,
+Each file is the output object of docs/formats.md (Output) plus a ``cache`` key recording what produced it (method,
 parameters, preprocessing). A file made with other settings, or for a grid of another length,
 is not reused, so changing ``--rate`` or a parameter never mixes stale answers into a score.
 """

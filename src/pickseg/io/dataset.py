@@ -1,4 +1,4 @@
-"""Finding recordings on disk: a flat folder or a ``train/`` + ``test/`` dataset (CONTRACTS §2)."""
+"""Finding recordings on disk: a flat folder or a ``train/`` + ``test/`` dataset (docs/formats.md, Labels and sidecars)."""
 
 from __future__ import annotations
 

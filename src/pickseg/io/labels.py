@@ -1,4 +1,4 @@
-"""Ground-truth sidecars ``NAME.labels.json`` (CONTRACTS §2): read, validate, write."""
+"""Ground-truth sidecars ``NAME.labels.json`` (docs/formats.md, Labels and sidecars): read, validate, write."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The paper's velocity table (CONTRACTS §1): ``t,p_1,p_2,p_3,w_1,w_2,w_3`` at the processed rate."""
+"""The paper's velocity table (docs/formats.md, Inputs): ``t,p_1,p_2,p_3,w_1,w_2,w_3`` at the processed rate."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Write a paper-shaped synthetic dataset to disk (CONTRACTS §2 layout).
+"""Write a paper-shaped synthetic dataset to disk (the dataset layout of docs/formats.md).
 
 ``train/`` holds five single-primitive demonstrations per primitive (the paper's 25 examples),
 ``test/`` the 20 sequences of Table II (56 primitives) and optionally extra random sequences.
@@ -51,7 +51,7 @@ def recording_bytes(rec: Recording, fmt: str) -> bytes:
 
 
 def labels_text(truth: list[Span]) -> str:
-    """Sidecar JSON of CONTRACTS §2 for (label, start_s, end_s) spans."""
+    """The labels sidecar JSON (docs/formats.md) for (label, start_s, end_s) spans."""
     rows = [json.dumps({"label": lab, "start_s": a, "end_s": b}) for lab, a, b in truth]
     return '{"segments": [\n  ' + ",\n  ".join(rows) + "\n]}\n"
 

@@ -6,7 +6,7 @@ first-order admittance lag; poses are integrated from that velocity at 500 Hz; t
 sees them in a slightly wrong fruit frame, with sensor noise, quaternion sign flips, lost
 samples and a clock that does not start at 0.
 
-Ground truth follows CONTRACTS §2: an internal boundary is the onset of the next primitive
+Ground truth follows the labels sidecars of docs/formats.md: an internal boundary is the onset of the next primitive
 (what the push-button marks), and the rests at either end belong to the first and last segment.
 """
 

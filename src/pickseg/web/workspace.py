@@ -1,7 +1,7 @@
 """What the page works on: the recordings of one directory, their runs, sidecars and feedback.
 
 Everything the page may write goes through here, and only to two places: a recording's labels
-sidecar (CONTRACTS §2) and the feedback store (``DIR/.pickseg/feedback.sqlite3`` by default).
+sidecar (docs/formats.md, Labels and sidecars) and the feedback store (``DIR/.pickseg/feedback.sqlite3`` by default).
 Method runs stay in memory for the life of the server; the language-model call log, which the
 llm method always keeps, is pointed inside ``DIR/.pickseg`` too.
 """
