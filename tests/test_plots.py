@@ -40,6 +40,28 @@ def test_plot_motion_with_truth_and_several_predictions(tmp_path):
     bare = plot_motion(m, path=tmp_path / "bare.png")
     assert bare.read_bytes()[:8] == PNG
     assert h_many > image_size(bare)[0]  # the three strips add height
+    assert image_size(path)[1] >= 1800  # 10 inches at 200 dpi (legends outside, nothing clipped)
+
+
+def test_plot_motion_runs_in_seconds_with_the_index_on_top(tmp_path):
+    m = motion()
+    truth = seg([("twist", 0, 59), ("pull", 60, 119)], 120)
+    import matplotlib.figure
+
+    made = []
+    orig = matplotlib.figure.Figure.savefig
+    matplotlib.figure.Figure.savefig = lambda self, *a, **k: (made.append(self), orig(self, *a, **k))[1]
+    try:
+        plot_motion(m, truth, {"rules": truth}, tmp_path / "m.png")
+    finally:
+        matplotlib.figure.Figure.savefig = orig
+    fig = made[0]
+    labels = [ax.get_xlabel() for ax in fig.axes] + [c.get_xlabel() for ax in fig.axes for c in ax.child_axes]
+    assert "time (s)" in labels and any("sample index at 20 Hz" in x for x in labels)
+    legend_texts = {t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()}
+    assert {"p_1", "w_3", "true boundary", "rules boundary"} <= legend_texts
+    lin = next(ax for ax in fig.axes if ax.get_ylabel().startswith("linear"))
+    assert "m/s" in lin.get_ylabel() and lin.get_xlim()[1] == pytest.approx((120 - 0.5) / 20.0)
 
 
 def test_plot_motion_refuses_a_segmentation_of_another_length(tmp_path):

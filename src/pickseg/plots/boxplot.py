@@ -11,7 +11,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .style import Figure, save
+from .style import new_figure, save
 
 
 def boundary_boxplot(
@@ -24,7 +24,7 @@ def boundary_boxplot(
         raise ValueError("no methods to plot")
     names = list(errors_by_method)
     data = [np.asarray(errors_by_method[m], dtype=float).ravel() for m in names]
-    fig = Figure(figsize=(max(4.0, 1.4 * len(names) + 1.5), 4.0))
+    fig = new_figure(figsize=(max(4.0, 1.4 * len(names) + 1.5), 4.0))
     ax = fig.subplots()
     present = [i for i, d in enumerate(data) if d.size]
     if present:

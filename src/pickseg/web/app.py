@@ -149,6 +149,10 @@ def create_app(directory: str | Path, *, host: str = "127.0.0.1", feedback_path:
         if name == "plotly.min.js":
             return FileResponse(_plotly_js(), media_type="application/javascript",
                                 headers={"Cache-Control": "max-age=86400"})
+        if name == "style.js":  # the plots' colour table, so the page and the PNGs agree
+            from ..plots.style import style_js
+
+            return Response(style_js(), media_type="application/javascript")
         if name not in _STATIC:
             return JSONResponse({"error": "not found"}, status_code=404)
         return Response((static / name).read_bytes(), media_type=_STATIC[name])

@@ -2,8 +2,9 @@
 // State lives in `S`; every change goes through `change()` so undo/redo and the views stay in step.
 "use strict";
 
-const LABEL_COLORS = { pull: "#f58518", slide: "#54a24b", swing: "#b279a2", tilt: "#e0b000", twist: "#4c78a8" };
-const CHANNEL_COLORS = { p_1: "#d62728", p_2: "#2ca02c", p_3: "#1f77b4", w_1: "#d62728", w_2: "#2ca02c", w_3: "#1f77b4" };
+// one colour table with the PNGs: /static/style.js is generated from pickseg.plots.style
+const labelColor = (label) => PICKSEG_STYLE.labelColor(label);
+const CHANNEL_COLORS = Object.fromEntries(["p_1", "p_2", "p_3", "w_1", "w_2", "w_3"].map((c, i) => [c, PICKSEG_STYLE.CHANNELS[i % 3]]));
 const GRAB_PX = 7; // how near (pixels) a press must be to a boundary to drag it
 const PANEL_TOP = 0.80; // the two velocity panels fill the paper below this; strips sit above
 
@@ -12,6 +13,7 @@ const S = {
   edit: null,      // {segments: [{label,start,end,confidence}], base: run key | null}
   compare: null,   // run key shown in the compare strip
   history: [], future: [], saved: null, cursor: null, drag: null,
+  colors: {},      // label → colour for the labels on screen (kept apart, as in the PNGs)
 };
 
 const $ = (id) => document.getElementById(id);
@@ -259,7 +261,7 @@ const edgeTime = (index, rate) => (index - 0.5) / rate; // boundaries fall betwe
 function bandShapes(segments, rate, y0, y1, opacity) {
   return segments.map((s) => ({
     type: "rect", xref: "x", yref: "paper", x0: edgeTime(s.start, rate), x1: edgeTime(s.end + 1, rate), y0, y1,
-    fillcolor: LABEL_COLORS[s.label], opacity, line: { width: 0 }, layer: "below",
+    fillcolor: S.colors[s.label] || labelColor(s.label), opacity, line: { width: 0 }, layer: "below",
   }));
 }
 
@@ -275,8 +277,23 @@ function stripName(text, y) {
   return { xref: "paper", yref: "paper", x: 0, y, xanchor: "right", text: `${text} `, showarrow: false, font: { size: 11, color: "#555" } };
 }
 
+// the channels are divided by their supremum: the axis says by how much, in physical units
+function scaleTitle(name, rec, key, unit) {
+  const sup = rec.supremum && rec.supremum[key];
+  return sup ? `${name} ÷ ${Number(sup).toPrecision(3)} ${unit}` : `${name} / sup`;
+}
+
+function screenColors() {
+  const labels = [...(S.rec.labels || [])];
+  if (S.rec.truth) labels.push(...S.rec.truth.segments.map((s) => s.label));
+  for (const r of S.rec.runs || []) labels.push(...r.segments.map((s) => s.label));
+  if (S.edit) labels.push(...S.edit.segments.map((s) => s.label));
+  return PICKSEG_STYLE.labelColors(labels);
+}
+
 function renderPlot() {
   const rec = S.rec, rate = rec.rate_hz, t = rec.t;
+  S.colors = screenColors();
   const traces = Object.entries(rec.channels).map(([name, y]) => ({
     x: t, y, name, type: "scatter", mode: "lines", yaxis: name.startsWith("p") ? "y" : "y2",
     line: { color: CHANNEL_COLORS[name], width: 1.6, dash: name.startsWith("w") ? "dot" : "solid" },
@@ -309,8 +326,8 @@ function renderPlot() {
   const layout = {
     margin: { l: 120, r: 20, t: 10, b: 70 },
     xaxis: { title: { text: "time (s)" }, anchor: "y2", range: [edgeTime(0, rate), edgeTime(rec.n_samples, rate)], zeroline: false },
-    yaxis: { domain: [0.43, PANEL_TOP - 0.06], range: [-1.1, 1.1], title: { text: "linear / sup" }, zeroline: true, fixedrange: true },
-    yaxis2: { domain: [0, 0.39], range: [-1.1, 1.1], title: { text: "angular / sup" }, zeroline: true, fixedrange: true },
+    yaxis: { domain: [0.43, PANEL_TOP - 0.06], range: [-1.1, 1.1], title: { text: scaleTitle("linear", rec, "linear", "m/s") }, zeroline: true, fixedrange: true },
+    yaxis2: { domain: [0, 0.39], range: [-1.1, 1.1], title: { text: scaleTitle("angular", rec, "angular", "rad/s") }, zeroline: true, fixedrange: true },
     shapes, annotations, hovermode: "x", dragmode: "zoom", showlegend: true,
     legend: { orientation: "h", x: 1, xanchor: "right", y: -0.09, yanchor: "top", font: { size: 11 } },
     plot_bgcolor: "#fff", paper_bgcolor: "#fff", uirevision: rec.path,
@@ -341,7 +358,7 @@ function renderSegments() {
     mergeBtn.addEventListener("click", () => merge(i));
     const tr = el("tr", {},
       el("td", { textContent: String(i + 1) }),
-      el("td", {}, el("span", { className: "swatch", style: `background:${LABEL_COLORS[s.label]}` }), label),
+      el("td", {}, el("span", { className: "swatch", style: `background:${S.colors[s.label] || labelColor(s.label)}` }), label),
       el("td", {}, start),
       el("td", { className: "seg-end", textContent: String(s.end) }),
       el("td", { textContent: `${(s.start / rate).toFixed(2)}–${(s.end / rate).toFixed(2)}` }),
