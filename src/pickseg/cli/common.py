@@ -20,6 +20,11 @@ def add_input_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--frame", default=None, metavar="SPEC",
                    help="re-express poses logged in the robot base frame in {F}: 'initial' (first "
                         "pose is {F}), 'px,py,pz,qw,qx,qy,qz', or a JSON file with origin and quat")
+    g.add_argument("--topic", default=None, metavar="NAME",
+                   help="ROS bag: the pose topic to read (PoseStamped, TransformStamped or tf); "
+                        "may be left out when the bag has exactly one pose topic")
+    g.add_argument("--frames", default=None, metavar="PARENT,CHILD",
+                   help="ROS bag: the transform to read from a tf topic (e.g. base_link,tool0)")
 
 
 def warn(message: str) -> None:
@@ -31,7 +36,8 @@ def load_motion(path: str | Path, args: argparse.Namespace):
     from ..io import load_motion as _load
 
     motion = _load(path, input=getattr(args, "input", "auto"), rate_hz=args.rate,
-                   sigma_s=args.sigma, frame=getattr(args, "frame", None))
+                   sigma_s=args.sigma, frame=getattr(args, "frame", None),
+                   topic=getattr(args, "topic", None), frames=getattr(args, "frames", None))
     if motion.repairs:
         warn(f"{path}: repaired " + "; ".join(motion.repairs))
     return motion

@@ -110,8 +110,10 @@ def _expand(paths: list[str]) -> list[Path]:
     from ..io import find_recordings
 
     out: list[Path] = []
+    from ..io.rosbag import is_bag
+
     for p in map(Path, paths):
-        if p.is_dir():
+        if p.is_dir() and not is_bag(p):  # a ROS 2 bag folder is one recording
             out += find_recordings(p / "test") if (p / "test").is_dir() else find_recordings(p)
         else:
             out.append(p)
@@ -145,7 +147,8 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
 
     args = _WORKER["args"]
     try:
-        motion = load_motion(path, input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+        motion = load_motion(path, input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame,
+                             topic=args.topic, frames=args.frames)
         result = _WORKER["seg"].predict(motion)
         result.recording = path.name
         notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(result.notes)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import PicksegError
 
-RECORDING_SUFFIXES = (".mat", ".csv", ".npz")
+RECORDING_SUFFIXES = (".mat", ".csv", ".npz", ".bag", ".db3", ".mcap")
 
 
 @dataclass
@@ -25,16 +25,29 @@ def natural_key(path: Path) -> list:
     return [int(tok) if tok.isdigit() else tok.lower() for tok in re.split(r"(\d+)", path.name)]
 
 
+def is_recording_path(path: Path) -> bool:
+    """A recording by name: a file with a recording suffix, or a ROS 2 bag folder."""
+    from .rosbag import is_bag
+
+    if path.name.startswith("."):
+        return False
+    if path.is_dir():
+        return is_bag(path)
+    return path.suffix.lower() in RECORDING_SUFFIXES and path.is_file()
+
+
 def find_recordings(directory: str | Path) -> list[Path]:
-    """The .mat/.csv/.npz files directly in ``directory``, naturally sorted (hidden files skipped)."""
+    """The recordings directly in ``directory`` (files, and ROS 2 bag folders), naturally sorted.
+
+    Hidden files are skipped.
+    """
     d = Path(directory)
     if not d.exists():
         raise PicksegError(d, "no such directory")
     if not d.is_dir():
         raise PicksegError(d, "is not a directory")
     try:
-        files = [p for p in d.iterdir()
-                 if p.suffix.lower() in RECORDING_SUFFIXES and not p.name.startswith(".") and p.is_file()]
+        files = [p for p in d.iterdir() if is_recording_path(p)]
     except OSError as exc:
         raise PicksegError(d, f"cannot list ({exc.strerror or exc})") from None
     return sorted(files, key=natural_key)

@@ -10,6 +10,7 @@ from ..types import Motion, Recording
 from .dataset import RECORDING_SUFFIXES
 from .mat import load_mat
 from .npz import load_npz
+from .rosbag import is_bag, load_rosbag
 from .tables import load_pose_csv, read_table
 from .velocity import read_velocity_csv
 
@@ -19,12 +20,17 @@ _POSE_LOADERS = {".mat": load_mat, ".npz": load_npz, ".csv": load_pose_csv}
 
 
 def check_readable(path: str | Path) -> Path:
-    """Refuse a path that is missing, a directory, unreadable or empty, before parsing it."""
+    """Refuse a path that is missing, a directory, unreadable or empty, before parsing it.
+
+    A ROS 2 bag folder (with ``metadata.yaml``) is the one directory that is a recording.
+    """
     path = Path(path)
     if not path.exists():
         raise PicksegError(path, "no such file")
     if path.is_dir():
-        raise PicksegError(path, "is a directory, not a recording")
+        if is_bag(path):
+            return path
+        raise PicksegError(path, "is a directory, not a recording (a ROS 2 bag folder holds metadata.yaml)")
     if not os.access(path, os.R_OK):
         raise PicksegError(path, "cannot read (permission denied)")
     if path.stat().st_size == 0:
@@ -32,9 +38,16 @@ def check_readable(path: str | Path) -> Path:
     return path
 
 
-def load_recording(path: str | Path) -> Recording:
-    """Read a pose recording (.mat v5, .csv, .npz), validated and repaired (see ``validate``)."""
+def load_recording(path: str | Path, topic: str | None = None, frames=None) -> Recording:
+    """Read a pose recording, validated and repaired (see ``validate``).
+
+    .mat v5, .csv (pickseg's columns or a UR RTDE log), .npz, or a ROS bag (.bag, .db3, .mcap,
+    a ROS 2 bag folder); ``topic`` and ``frames`` (``"PARENT,CHILD"``) pick the poses in a bag
+    and are not used by the other formats.
+    """
     path = check_readable(path)
+    if is_bag(path):
+        return load_rosbag(path, topic=topic, frames=frames)
     loader = _POSE_LOADERS.get(path.suffix.lower())
     if loader is None:
         raise PicksegError(path, f"unknown file type {path.suffix or '(no extension)'!r} "
@@ -51,12 +64,15 @@ def load_motion(
     rate_hz: float = 20.0,
     sigma_s: float = 0.1,
     frame=None,
+    topic: str | None = None,
+    frames=None,
 ) -> Motion:
     """Load ``path`` and return its velocity series at ``rate_hz``.
 
     ``input``: ``pose`` preprocesses a recording (paper §Pre-processing), ``velocity`` reads the
     table as is, ``auto`` picks velocity for a CSV whose header names p_1…w_3. ``frame`` is a
     ``--frame`` spec string (or a :class:`~pickseg.preprocess.Frame`) re-expressing the poses.
+    ``topic``/``frames`` pick the poses of a ROS bag (see :func:`load_recording`).
     Repairs made while loading are carried over to ``Motion.repairs``.
     """
     from ..preprocess import Frame, parse_frame, preprocess
@@ -75,7 +91,7 @@ def load_motion(
         if frame not in (None, "", "fruit", "none"):
             raise PicksegError(path, "--frame needs poses; a velocity table is already in {F}")
         return read_velocity_csv(path, rate_hz, table)
-    rec = load_pose_csv(path, table) if table is not None else load_recording(path)
+    rec = load_pose_csv(path, table) if table is not None else load_recording(path, topic=topic, frames=frames)
     if rec.duration * rate_hz > MAX_PROCESSED_SAMPLES:
         raise PicksegError(path, f"--rate {rate_hz:g} over {rec.duration:.3g} s would give more than "
                                  f"{MAX_PROCESSED_SAMPLES:.0e} samples")

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import PicksegError
 from ..types import CHANNELS, Recording
+from .rtde import is_rtde_header, rtde_recording
 from .validate import POSE_COLUMNS, build_recording
 
 POSE_HEADER = ("t",) + POSE_COLUMNS
@@ -74,8 +75,9 @@ def read_table(path: Path) -> Table:
     if not numbered:
         raise PicksegError(path, "is empty (no header row and no data)")
     head_line, head = numbered[0]
-    delim = next((d for d in (",", ";", "\t") if d in head), ",")
-    header = [h.strip().strip("\"").strip().lower() for h in head.split(delim)]
+    # comma, ';' or tab; whitespace when the header has none of them (UR's RTDE record.py)
+    delim = next((d for d in (",", ";", "\t") if d in head), " " if " " in head else ",")
+    header = [h.strip().strip("\"").strip().lower() for h in _split(head, delim)]
     if _is_number(header[0]):
         raise PicksegError(path, f"line {head_line}: no header row; the first line must name the "
                                  f"columns, e.g. {','.join(POSE_HEADER)}")
@@ -84,7 +86,7 @@ def read_table(path: Path) -> Table:
         raise PicksegError(path, f"line {head_line}: column {', '.join(dupes)} appears more than once")
     rows, lines = [], []
     for line, ln in numbered[1:]:
-        cells = [c.strip().strip('"').strip() for c in ln.split(delim)]
+        cells = [c.strip().strip('"').strip() for c in _split(ln, delim)]
         if len(cells) < len(header):
             raise PicksegError(path, f"line {line}: {len(cells)} fields, the header has {len(header)} "
                                      f"(truncated row?)")
@@ -96,12 +98,18 @@ def read_table(path: Path) -> Table:
 
 
 def load_pose_csv(path: Path, table: Table | None = None) -> Recording:
-    """A CSV with columns t,px,py,pz,qw,qx,qy,qz (any order) → Recording."""
+    """A CSV with columns t,px,py,pz,qw,qx,qy,qz (any order), or a UR RTDE log → Recording."""
     table = table or read_table(path)
+    if is_rtde_header(table.header):
+        return rtde_recording(path, table)
     if table.kind() == "velocity" and not set(POSE_COLUMNS) <= set(table.header):
         raise PicksegError(path, "is a velocity table (p_1…w_3), not poses; use --input velocity")
     data = table.columns(POSE_HEADER, "pose")
     return build_recording(path, data[:, 0], data[:, 1:])
+
+
+def _split(line: str, delim: str) -> list[str]:
+    return line.split() if delim == " " else line.split(delim)
 
 
 def _is_number(cell: str) -> bool:

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PicksegError
+from ..io.dataset import RECORDING_SUFFIXES
 from ..types import LABELS, Motion, Segment, Segmentation
 from .paths import PathRefused, Root
 
-RECORDING_SUFFIXES = (".mat", ".csv", ".npz")
 STATE_DIR = ".pickseg"
 MAX_TEXT_CHARS = 4000
 
@@ -56,6 +56,13 @@ class _Loaded:
     motion: Motion
     mtime: float
     runs: dict[str, Run] = field(default_factory=dict)
+
+
+def _mtime(path: Path) -> float:
+    """When the recording last changed (a bag folder: its newest file)."""
+    if path.is_dir():
+        return max([path.stat().st_mtime] + [f.stat().st_mtime for f in path.iterdir() if f.is_file()])
+    return path.stat().st_mtime
 
 
 def _now() -> str:
@@ -130,8 +137,10 @@ class Workspace:
     def _recording_files(self) -> list[Path]:
         from ..io import find_recordings
 
-        folders = [self.root.path] + sorted(
-            d for d in self.root.path.iterdir() if d.is_dir() and not d.name.startswith("."))
+        from ..io.rosbag import is_bag
+
+        folders = [self.root.path] + sorted(  # a ROS 2 bag folder is a recording, not a folder of them
+            d for d in self.root.path.iterdir() if d.is_dir() and not d.name.startswith(".") and not is_bag(d))
         files = []
         for folder in folders:
             for path in find_recordings(folder):
@@ -147,6 +156,11 @@ class Workspace:
 
     # -- one recording -------------------------------------------------------------------------
     def _recording_path(self, rel: str) -> Path:
+        from ..io.rosbag import is_bag
+
+        path = self.root.resolve(rel, must_exist=False)
+        if path.is_dir() and is_bag(path):  # a ROS 2 bag folder (confined like any path)
+            return path
         path = self.root.resolve(rel)
         if path.suffix.lower() not in RECORDING_SUFFIXES:
             raise PathRefused(rel, f"not a recording (expected {', '.join(RECORDING_SUFFIXES)})", 400)
@@ -154,7 +168,7 @@ class Workspace:
 
     def _load(self, rel: str) -> _Loaded:
         path = self._recording_path(rel)
-        mtime = path.stat().st_mtime
+        mtime = _mtime(path)
         with self._lock:
             hit = self._loaded.get(path)
             if hit is not None and hit.mtime == mtime:

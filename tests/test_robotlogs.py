@@ -1,0 +1,264 @@
+"""Robot logs as recordings: ROS 1/2 bags (rosbags) and UR RTDE CSV logs."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from _robotlogs import heldout_demo, quat_to_rotvec, write_all_forms, write_rtde
+from pickseg.errors import PicksegError
+from pickseg.io import find_recordings, load_motion, load_recording
+from pickseg.io.rosbag_write import write_pose_bag
+from pickseg.io.rtde import rotvec_to_quat
+from pickseg.preprocess.quaternion import from_axis_angle
+from pickseg.segmenters import get_segmenter
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(SRC), MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-m", "pickseg", *args], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def forms(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("robotlogs")
+    return write_all_forms(folder, heldout_demo())
+
+
+def _pose(n=600, rate=200.0):
+    t = np.arange(n) / rate
+    p = np.column_stack([0.05 * t, 0.01 * np.sin(3 * t), np.full(n, 0.4)])
+    q = from_axis_angle(np.array([0.2, -0.4, 0.9]), 0.8 * t + 0.3)
+    return t, p, q
+
+
+# --- every form reads the same poses ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["sqlite3", "mcap", "mcap_file", "sqlite3_file", "ros1", "rtde_comma", "rtde_space"])
+def test_every_robot_log_holds_the_mat_poses(forms, kind):
+    ref = load_recording(forms["mat"])
+    path = forms[kind.removesuffix("_file")]
+    if kind.endswith("_file"):  # the storage file on its own, without metadata.yaml beside it
+        path = next(p for p in path.iterdir() if p.suffix in (".db3", ".mcap"))
+    rec = load_recording(path)
+    assert len(rec) == len(ref)
+    assert np.allclose(rec.t, ref.t, atol=1e-6)
+    assert np.allclose(rec.p, ref.p, atol=1e-9)
+    # same rotations (sign-continuous both, so the same sign too)
+    assert np.allclose(np.abs(np.sum(rec.q * ref.q, axis=1)), 1.0, atol=1e-9)
+
+
+def test_every_robot_log_segments_as_its_mat_does_without_topic(forms):
+    seg = get_segmenter("examples").fit([])
+    ref = seg.predict(load_motion(forms["mat"]))
+    assert len(ref.segments) >= 2
+    for kind in ("sqlite3", "mcap", "ros1", "rtde_comma", "rtde_space"):
+        got = seg.predict(load_motion(forms[kind]))
+        assert got.labels == ref.labels, kind
+        assert got.n_samples == ref.n_samples, kind
+        for a, b in zip(got.segments, ref.segments):
+            assert abs(a.start - b.start) <= 1, kind
+
+
+def test_segment_command_reads_a_bag_folder_and_a_ros1_bag(forms, tmp_path):
+    mat = run_cli("segment", str(forms["mat"]), "--method", "rules", "--format", "json")
+    assert mat.returncode == 0, mat.stderr
+    want = json.loads(mat.stdout)
+    res = run_cli("segment", str(forms["sqlite3"]), str(forms["ros1"]), "--method", "rules", "--format", "json")
+    assert res.returncode == 0, res.stderr
+    docs = [json.loads(line) for line in res.stdout.splitlines()]
+    assert [d["recording"] for d in docs] == [forms["sqlite3"].name, forms["ros1"].name]
+    for doc in docs:
+        assert [s["label"] for s in doc["segments"]] == [s["label"] for s in want["segments"]]
+        assert all(abs(a["start"] - b["start"]) <= 1 for a, b in zip(doc["segments"], want["segments"]))
+
+
+def test_a_folder_lists_bags_and_bag_folders_as_recordings(forms):
+    found = find_recordings(forms["mat"].parent)
+    names = {p.name for p in found}
+    assert {"demo.mat", "demo.bag", "demo_ros2", "demo_mcap", "demo_rtde.csv", "demo_record.csv"} <= names
+    # the storage file inside a bag folder is part of that bag, not a recording of its own
+    assert not any(p.parent.name in ("demo_ros2", "demo_mcap") for p in found)
+
+
+# --- topics and frames -------------------------------------------------------------------------
+
+
+def test_topic_is_found_by_itself_beside_unrelated_topics(tmp_path):
+    t, p, q = _pose()
+    bag = write_pose_bag(tmp_path / "b.bag", t, p, q, storage="ros1", topic="/tcp_pose",
+                         extra={"/diagnostics": ["ok"], "/note": ["x", "y"]})
+    rec = load_recording(bag)
+    assert np.allclose(rec.p, p)
+
+
+def test_several_pose_topics_need_topic_and_the_error_lists_them(tmp_path):
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    t, p, q = _pose()
+    path = tmp_path / "two"
+    store = get_typestore(Stores.LATEST)
+    T = store.types
+    with Writer(path, version=Writer.VERSION_LATEST) as w:
+        conns = [w.add_connection(n, "geometry_msgs/msg/PoseStamped", typestore=store) for n in ("/left", "/right")]
+        for i, ti in enumerate(t):
+            ns = int(1e18) + int(ti * 1e9)
+            stamp = T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+            for k, conn in enumerate(conns):
+                pose = T["geometry_msgs/msg/Pose"](
+                    position=T["geometry_msgs/msg/Point"](x=float(p[i, 0]) + k, y=float(p[i, 1]), z=float(p[i, 2])),
+                    orientation=T["geometry_msgs/msg/Quaternion"](x=float(q[i, 1]), y=float(q[i, 2]),
+                                                                  z=float(q[i, 3]), w=float(q[i, 0])))
+                msg = T["geometry_msgs/msg/PoseStamped"](
+                    header=T["std_msgs/msg/Header"](stamp=stamp, frame_id="base"), pose=pose)
+                w.write(conn, ns, store.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped"))
+    with pytest.raises(PicksegError) as err:
+        load_recording(path)
+    assert "2 pose topics" in err.value.message and "/left" in err.value.message and "/right" in err.value.message
+    assert "--topic" in err.value.message
+    right = load_recording(path, topic="/right")
+    assert np.allclose(right.p[:, 0], p[:, 0] + 1)
+    assert np.allclose(load_recording(path, topic="left").p, p)  # the leading slash may be left out
+    res = run_cli("preprocess", str(path), "--topic", "/right", "-o", str(tmp_path / "v.csv"))
+    assert res.returncode == 0, res.stderr
+    res = run_cli("preprocess", str(path), "-o", str(tmp_path / "v2.csv"))
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "/left" in res.stderr
+    assert not (tmp_path / "v2.csv").exists()
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "ros1"])
+def test_tf_messages_with_frames(tmp_path, storage):
+    t, p, q = _pose()
+    bag = write_pose_bag(tmp_path / ("tf.bag" if storage == "ros1" else "tf"), t, p, q, storage=storage,
+                         topic="/tf", message="TFMessage", frame_id="/base_link", child_frame_id="tool0")
+    with pytest.raises(PicksegError, match="--frames PARENT,CHILD"):
+        load_recording(bag)
+    rec = load_recording(bag, frames="base_link,tool0")
+    assert np.allclose(rec.p, p) and np.allclose(np.abs(np.sum(rec.q * q, axis=1)), 1.0)
+    with pytest.raises(PicksegError, match="swap them"):
+        load_recording(bag, frames="tool0,base_link")
+    with pytest.raises(PicksegError, match="frame pairs seen: base_link,tool0"):
+        load_recording(bag, frames="world,flange")
+    with pytest.raises(PicksegError, match="PARENT,CHILD"):
+        load_recording(bag, frames="base_link")
+    res = run_cli("segment", str(bag), "--frames", "base_link,tool0", "--method", "rules")
+    assert res.returncode == 0, res.stderr
+
+
+def test_transform_stamped_topic(tmp_path):
+    t, p, q = _pose()
+    bag = write_pose_bag(tmp_path / "ts.mcap_bag", t, p, q, storage="mcap", topic="/tcp", message="TransformStamped")
+    rec = load_recording(bag)
+    assert np.allclose(rec.p, p)
+
+
+# --- bad bags: one line, exit 2 ---------------------------------------------------------------
+
+
+def _fails(*args) -> str:
+    """Run the command line in-process; it must exit 2 with one ``pickseg: error:`` line."""
+    import contextlib
+    import io
+
+    from pickseg.cli import main
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = main(list(args))
+    text = err.getvalue()
+    assert code == 2, text
+    assert text.startswith("pickseg: error: ") and text.count("\n") == 1, text
+    return text
+
+
+def test_bad_bags_are_one_line_errors(tmp_path):
+    t, p, q = _pose()
+    good = write_pose_bag(tmp_path / "good.bag", t, p, q, storage="ros1", extra={"/chatter": ["hi"]})
+    raw = good.read_bytes()
+    (tmp_path / "cut.bag").write_bytes(raw[: len(raw) // 3])
+    (tmp_path / "noise.bag").write_bytes(os.urandom(4000))
+    (tmp_path / "noise.mcap").write_bytes(os.urandom(4000))
+    (tmp_path / "noise.db3").write_bytes(os.urandom(4000))
+    broken = tmp_path / "broken_folder"
+    broken.mkdir()
+    (broken / "metadata.yaml").write_text("rosbag2_bagfile_information: [\n")
+    for name in ("cut.bag", "noise.bag", "noise.mcap", "noise.db3", "broken_folder"):
+        msg = _fails("segment", str(tmp_path / name), "--method", "rules")
+        assert f"{tmp_path / name}: " in msg and "ROS bag" in msg, msg
+    msg = _fails("segment", str(good), "--method", "rules", "--topic", "/nope")
+    assert "no topic '/nope'" in msg and "/tcp_pose (PoseStamped" in msg
+    msg = _fails("segment", str(good), "--method", "rules", "--topic", "/chatter")
+    assert "std_msgs/msg/String, not poses" in msg
+    msg = _fails("plot", str(good), "--frames", "a,b", "-o", str(tmp_path / "x.png"))
+    assert "PoseStamped" in msg
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_empty_topic_and_plain_folder(tmp_path):
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.LATEST)
+    with Writer(tmp_path / "empty", version=Writer.VERSION_LATEST) as w:
+        w.add_connection("/tcp_pose", "geometry_msgs/msg/PoseStamped", typestore=store)
+    msg = _fails("segment", str(tmp_path / "empty"), "--method", "rules")
+    assert "topic /tcp_pose has no messages" in msg
+    (tmp_path / "plain").mkdir()
+    with pytest.raises(PicksegError, match="not a recording"):
+        load_recording(tmp_path / "plain")
+
+
+# --- UR RTDE logs ------------------------------------------------------------------------------
+
+
+def test_rotation_vectors_become_quaternions():
+    axis = np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93])
+    angles = np.array([0.0, 1e-10, 0.5, 2.0, np.pi - 1e-6, 3.0])
+    q = rotvec_to_quat(angles[:, None] * axis)
+    assert np.allclose(q, from_axis_angle(axis, angles), atol=1e-12)
+    assert np.allclose(quat_to_rotvec(q), angles[:, None] * axis, atol=1e-9)
+
+
+def test_rtde_axis_flip_at_pi_is_one_rotation(tmp_path):
+    # the rotation vector jumps from ~ +π·a to ~ −π·a as the angle passes π: the same rotation
+    t = np.arange(400) / 100.0
+    angle = np.pi + 0.3 * (t - 2.0)
+    q = from_axis_angle(np.array([0.0, 0.0, 1.0]), angle)
+    p = np.zeros((len(t), 3))
+    path = write_rtde(tmp_path / "flip.csv", t, p, q, "space")
+    rec = load_recording(path)
+    assert np.allclose(np.abs(np.sum(rec.q * q, axis=1)), 1.0, atol=1e-9)
+    assert np.all(np.sum(rec.q[1:] * rec.q[:-1], axis=1) > 0.99)  # continuous through π
+
+
+def test_rtde_missing_column_is_named(tmp_path):
+    path = tmp_path / "short.csv"
+    path.write_text("timestamp,actual_TCP_pose_0,actual_TCP_pose_1\n0,0,0\n0.01,0,0\n")
+    msg = _fails("segment", str(path), "--method", "rules")
+    assert "actual_tcp_pose_2" in msg and "UR RTDE" in msg
+
+
+def test_the_page_lists_and_loads_bags(forms):
+    from pickseg.web.paths import Root
+    from pickseg.web.workspace import Workspace
+
+    ws = Workspace(Root(forms["mat"].parent))
+    rows = {r["name"]: r for r in ws.recordings()}
+    assert {"demo.mat", "demo.bag", "demo_ros2", "demo_mcap", "demo_rtde.csv"} <= set(rows)
+    assert not any(name.endswith((".db3", ".mcap")) for name in rows)  # inside their bag folders
+    ref = ws.recording(rows["demo.mat"]["path"])
+    for name in ("demo_ros2", "demo.bag", "demo_record.csv"):
+        got = ws.recording(rows[name]["path"])
+        assert got["n_samples"] == ref["n_samples"]
+        assert np.allclose(got["channels"]["w_1"], ref["channels"]["w_1"], atol=1e-3)
