@@ -15,20 +15,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks" / "hel
 import generator as ho  # noqa: E402
 
 from pickseg.io.rosbag_write import write_pose_bag  # noqa: E402
+from pickseg.preprocess.quaternion import to_rotvec as quat_to_rotvec  # noqa: E402
 
 
 def heldout_demo(labels=("twist", "tilt", "pull"), seed: int = 3, rate_hz: float = 250.0):
     """A short held-out demonstration (independent generator), logged at ``rate_hz``."""
     return ho.simulate(list(labels), np.random.default_rng(seed), "realistic", rate_hz=rate_hz)
-
-
-def quat_to_rotvec(q: np.ndarray) -> np.ndarray:
-    """Unit quaternions (N, 4) scalar first → UR rotation vectors (N, 3), angle in [0, π]."""
-    q = np.where(q[:, :1] < 0, -q, q)
-    s = np.linalg.norm(q[:, 1:], axis=1)
-    angle = 2 * np.arctan2(s, q[:, 0])
-    k = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 2.0)
-    return q[:, 1:] * k[:, None]
 
 
 def write_rtde(path: Path, t: np.ndarray, p: np.ndarray, q: np.ndarray, form: str = "comma") -> Path:

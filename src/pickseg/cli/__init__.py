@@ -20,6 +20,7 @@ COMMANDS = [
     ("evaluate", "segment a dataset's test recordings and score them"),
     ("preprocess", "write the velocity table the paper feeds its GPT"),
     ("plot", "plot the normalised velocity channels, with segments"),
+    ("dmp", "learn one movement primitive (DMP) per segment and reproduce the motion"),
     ("fit", "learn an examples model from labelled recordings"),
     ("feedback", "store, list and remove corrections"),
     ("llm", "inspect the log of language-model calls"),

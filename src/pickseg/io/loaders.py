@@ -75,8 +75,6 @@ def load_motion(
     ``topic``/``frames`` pick the poses of a ROS bag (see :func:`load_recording`).
     Repairs made while loading are carried over to ``Motion.repairs``.
     """
-    from ..preprocess import Frame, parse_frame, preprocess
-
     if input not in INPUT_KINDS:
         raise PicksegError(path, f"unknown input kind {input!r} (expected one of {', '.join(INPUT_KINDS)})")
     path = check_readable(path)
@@ -92,6 +90,14 @@ def load_motion(
             raise PicksegError(path, "--frame needs poses; a velocity table is already in {F}")
         return read_velocity_csv(path, rate_hz, table)
     rec = load_pose_csv(path, table) if table is not None else load_recording(path, topic=topic, frames=frames)
+    return recording_to_motion(rec, rate_hz=rate_hz, sigma_s=sigma_s, frame=frame)
+
+
+def recording_to_motion(rec: Recording, rate_hz: float = 20.0, sigma_s: float = 0.1, frame=None) -> Motion:
+    """A loaded recording's velocity series (what :func:`load_motion` does after reading)."""
+    from ..preprocess import Frame, parse_frame, preprocess
+
+    path = rec.path
     if rec.duration * rate_hz > MAX_PROCESSED_SAMPLES:
         raise PicksegError(path, f"--rate {rate_hz:g} over {rec.duration:.3g} s would give more than "
                                  f"{MAX_PROCESSED_SAMPLES:.0e} samples")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..preprocess.quaternion import from_rotvec
 from ..types import Recording
 from .validate import build_recording
 
@@ -35,12 +36,7 @@ def rotvec_to_quat(r: np.ndarray) -> np.ndarray:
     UR's rotation vectors jump where the angle passes π (the axis flips); the quaternions then
     change sign, which the recording checks undo like any logger's sign flip.
     """
-    r = np.asarray(r, np.float64)
-    angle = np.linalg.norm(r, axis=1)
-    half = 0.5 * angle
-    # sin(θ/2)/θ → 1/2 as θ → 0 (Taylor term keeps it exact for tiny angles)
-    k = np.where(angle > 1e-8, np.sin(half) / np.where(angle > 1e-8, angle, 1.0), 0.5 - angle**2 / 48.0)
-    return np.column_stack([np.cos(half), r * k[:, None]])
+    return from_rotvec(r)
 
 
 def rtde_recording(path, table) -> Recording:

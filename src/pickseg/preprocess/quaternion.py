@@ -85,3 +85,24 @@ def from_matrix(R: np.ndarray) -> np.ndarray:
     q = np.asarray(q)
     q = q / np.linalg.norm(q)
     return q if q[0] >= 0 else -q
+
+
+def from_rotvec(r: np.ndarray) -> np.ndarray:
+    """Rotation vectors (…, 3) (axis × angle, rad) → unit quaternions (…, 4), scalar first."""
+    r = np.asarray(r, float)
+    angle = np.linalg.norm(r, axis=-1)
+    small = angle < 1e-8
+    # sin(θ/2)/θ → 1/2 as θ → 0 (its Taylor term keeps tiny angles exact)
+    k = np.where(small, 0.5 - angle**2 / 48.0, np.sin(0.5 * angle) / np.where(small, 1.0, angle))
+    return np.concatenate([np.cos(0.5 * angle)[..., None], r * k[..., None]], axis=-1)
+
+
+def to_rotvec(q: np.ndarray) -> np.ndarray:
+    """Unit quaternions (…, 4) → rotation vectors (…, 3) with angle in [0, π] (q and −q alike)."""
+    q = np.asarray(q, float)
+    q = np.where(q[..., :1] < 0, -q, q)
+    s = np.linalg.norm(q[..., 1:], axis=-1)
+    angle = 2.0 * np.arctan2(s, q[..., 0])
+    small = s < 1e-12
+    k = np.where(small, 2.0, angle / np.where(small, 1.0, s))
+    return q[..., 1:] * k[..., None]
