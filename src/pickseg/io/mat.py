@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import PicksegError
 from ..types import Recording
-from .mat5_guard import MatStructureError, check_mat5
+from .mat5_guard import MatStructureError, check_mat5, read_mat5
 from .validate import POSE_LAYOUT, build_recording, numeric_array, pose_table, time_vector
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -20,6 +20,9 @@ P_ONLY = ("has only t and p (no orientation): rotations cannot be told apart; "
 
 def load_mat(path: Path) -> Recording:
     """Read a MATLAB v5 (or v4) file holding ``t`` and ``x``."""
+    plain = _read_streaming(path)
+    if plain:  # the common file: plain numeric t and x, read straight into their arrays
+        return arrays_to_recording(path, plain)
     raw = _read_all(path)
     if b"MATLAB 7.3" in raw[:128] or raw[512:520] == _HDF5_SIGNATURE:
         raise PicksegError(path, "is a MATLAB v7.3 (HDF5) file, which pickseg cannot read; "
@@ -54,6 +57,22 @@ def arrays_to_recording(path: Path, data: dict) -> Recording:
     t = time_vector(path, numeric_array(path, "t", data["t"]))
     x, repairs = pose_table(path, numeric_array(path, "x", data["x"]))
     return build_recording(path, t, x, repairs)
+
+
+def _read_streaming(path: Path) -> dict | None:
+    """The plain variables of an uncompressed v5 file, read without holding the file in memory."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(520)
+            if len(head) < 128 or b"MATLAB 7.3" in head[:128] or head[512:520] == _HDF5_SIGNATURE or 0 in head[:4]:
+                return None  # v7.3 and v4 files, and short ones: the whole-file path says what they are
+            size = f.seek(0, 2)
+            try:
+                return read_mat5(f, size, _VARIABLES)
+            except MatStructureError as exc:
+                raise PicksegError(path, f"not a readable MATLAB v5 file ({exc})") from None
+    except OSError as exc:
+        raise PicksegError(path, f"cannot read ({exc.strerror or exc})") from None
 
 
 def _read_all(path: Path) -> bytes:

@@ -8,7 +8,9 @@ size matches their dimensions, so scipy only ever sees well-formed data for them
 
 Having checked them, the walk also hands back those plain real matrices, so the common file (a
 logger's ``t`` and ``x``) is read without importing scipy.io at all — a third of the start-up
-time of a one-file command.
+time of a one-file command. :func:`read_mat5` does the same walk on an open file, reading the
+numbers of a large variable straight into its float64 array, so an hour-long recording is
+never held twice (as file bytes and as numbers).
 """
 
 from __future__ import annotations
@@ -69,6 +71,96 @@ def check_mat5(raw: bytes, wanted: tuple[str, ...]) -> dict | None:
             found[name] = array
         pos += 8 + nbytes + (0 if compressed else -nbytes % 8)
     return found if plain else None
+
+
+STREAM_MIN_BYTES = 1 << 16  # smaller matrices are read whole and walked by _check_matrix
+
+
+def read_mat5(f, size: int, wanted: tuple[str, ...]) -> dict | None:
+    """:func:`check_mat5` on the open binary file ``f`` of ``size`` bytes, without reading it whole.
+
+    Same checks and same result for uncompressed files; a large wanted variable's data go
+    straight from the file into its array. Returns None when the file needs the in-memory walk
+    (a compressed element, or a wanted variable that is not a plain real numeric matrix), and
+    the caller then reads it whole and calls :func:`check_mat5`.
+    """
+    f.seek(0)
+    header = f.read(128)
+    if len(header) < 128:
+        raise MatStructureError("file shorter than the 128-byte MAT header")
+    endian = {b"IM": "<", b"MI": ">"}.get(header[126:128])
+    if endian is None:
+        raise MatStructureError("no MAT v5 endian marker at byte 126")
+    found: dict = {}
+    pos = 128
+    while pos < size:
+        if size - pos < 8:
+            raise MatStructureError(f"truncated element tag at byte {pos}")
+        f.seek(pos)
+        mdtype, nbytes = struct.unpack(endian + "II", f.read(8))
+        if pos + 8 + nbytes > size:
+            raise MatStructureError(f"element at byte {pos} claims {nbytes} bytes, file ends first")
+        if mdtype == MI_COMPRESSED:
+            return None
+        if mdtype != MI_MATRIX:
+            raise MatStructureError(f"top-level element at byte {pos} has type {mdtype}, not a matrix")
+        if nbytes < STREAM_MIN_BYTES:
+            got = _check_matrix(f.read(nbytes), endian, wanted)
+        else:
+            got = _stream_matrix(f, pos + 8, nbytes, endian, wanted)
+        if got is not None:
+            name, array = got
+            if array is None or name in found:
+                return None
+            found[name] = array
+        pos += 8 + nbytes + (-nbytes % 8)
+    return found
+
+
+def _stream_matrix(f, start: int, nbytes: int, endian: str, wanted: tuple[str, ...]):
+    """:func:`_check_matrix` for a large matrix element whose body starts at byte ``start``."""
+    head = f.read(min(nbytes, 4096))
+    subs, pos = [], 0
+    while len(subs) < 3:  # array flags, dimensions, name: all in the first few hundred bytes
+        if len(head) - pos < 8:
+            raise MatStructureError("matrix header is not array flags, dimensions, name")
+        word, n = struct.unpack_from(endian + "II", head, pos)
+        if word >> 16:
+            if (word >> 16) > 4:
+                raise MatStructureError("small data element larger than 4 bytes")
+            subs.append((word & 0xFFFF, head[pos + 4: pos + 4 + (word >> 16)]))
+            pos += 8
+            continue
+        if pos + 8 + n > len(head):
+            raise MatStructureError("matrix header is not array flags, dimensions, name")
+        subs.append((word, head[pos + 8: pos + 8 + n]))
+        pos += 8 + n + (-n % 8)
+    if subs[0][0] != MI_UINT32 or len(subs[0][1]) != 8 or subs[1][0] != MI_INT32:
+        raise MatStructureError("matrix header is not array flags, dimensions, name")
+    f.seek(start + pos)
+    rest_tag = f.read(8) if nbytes - pos >= 8 else b""
+    name = subs[2][1].decode("latin-1") if subs[2][0] in (MI_INT8, 2) else None
+    flags = struct.unpack_from(endian + "I", subs[0][1], 0)[0]
+    dims_raw = subs[1][1]
+    simple = (name in wanted and len(dims_raw) == 8 and len(rest_tag) == 8
+              and flags & 0xFF in _NUMERIC_CLASSES and not flags >> 11 & 1 and not flags & _LOGICAL_FLAG)
+    if simple:
+        mdtype, n = struct.unpack(endian + "II", rest_tag)
+        dims = np.frombuffer(dims_raw, dtype=endian + "i4")
+        count = int(np.prod(dims.astype(np.int64)))
+        size = _ITEMSIZE.get(mdtype)
+        # one data part, the body's last sub-element (a complex flag would promise a second)
+        simple = (not mdtype >> 16 and size is not None and bool(np.all(dims >= 0)) and n == count * size
+                  and nbytes - (pos + 8 + n) in (0, -n % 8))
+    if not simple:  # anything else: the whole-body walk judges it (and refuses as it does)
+        f.seek(start)
+        return _check_matrix(f.read(nbytes), endian, wanted)
+    values = np.empty(count, dtype=endian + _NUMPY[mdtype])
+    if f.readinto(memoryview(values).cast("B")) != n:
+        raise MatStructureError(f"variable {name}: data does not match its dimensions")
+    if values.dtype != np.float64:
+        values = values.astype(np.float64)
+    return name, values.reshape(tuple(int(d) for d in dims), order="F")
 
 
 def _inflate(body: bytes, endian: str, pos: int) -> tuple[bytes, int]:

@@ -79,14 +79,21 @@ def build_recording(path: Path | None, t: np.ndarray, x: np.ndarray, repairs: li
     keep = ~bad_t
     if np.any(bad_t):
         repairs.append(f"dropped {int(bad_t.sum())} samples with non-finite time")
-    t, x, bad_x = t[keep], x[keep], bad_x[keep]
+        t, x, bad_x = t[keep], x[keep], bad_x[keep]
     _check_time_order(path, t, np.flatnonzero(keep))
 
-    p, q = x[:, :3].copy(), x[:, 3:].copy()
-    big = np.abs(np.where(bad_x[:, None], 0.0, p)).max(initial=0.0)
+    any_bad = bool(np.any(bad_x))
+    p_in = x[:, :3]
+    big = (np.abs(np.where(bad_x[:, None], 0.0, p_in)).max(initial=0.0) if any_bad
+           else max(float(p_in.max(initial=0.0)), -float(p_in.min(initial=0.0))))
     if big > MAX_ABS_POSITION:
         raise PicksegError(path, f"positions reach {big:.3g}; px py pz must be in metres")
-    q = _unit_continuous_quaternions(path, q, bad_x, repairs)
+    if any_bad:
+        p = p_in.copy()
+        q = _unit_continuous_quaternions(path, x[:, 3:].copy(), bad_x, repairs)
+    else:  # the common case: one new (N, 7) array, p and q views of it (preprocess smooths that array as it is)
+        pose = _unit_continuous_poses(path, x, repairs)
+        p, q = pose[:, :3], pose[:, 3:]
     t, p, q, bad_x = _merge_duplicate_stamps(t, p, q, bad_x, repairs)
     if np.any(bad_x):
         good = ~bad_x
@@ -179,6 +186,39 @@ def _unit_continuous_quaternions(path: Path | None, q: np.ndarray, bad: np.ndarr
     q = q.copy()
     q[good] = qg
     return q
+
+
+def _unit_continuous_poses(path: Path | None, x: np.ndarray, repairs: list[str]) -> np.ndarray:
+    """:func:`_unit_continuous_quaternions` for finite poses, into one new C-ordered (N, 7) array.
+
+    Written for hour-long logs: the only full-size temporaries are per-sample vectors.
+    """
+    q = x[:, 3:]
+    norms = np.sqrt(np.einsum("ij,ij->i", q, q))
+    if not np.all(np.isfinite(norms)):  # squares overflowed: the scaled form copes
+        pose = np.empty((len(x), 7))
+        pose[:, :3] = x[:, :3]
+        pose[:, 3:] = _unit_continuous_quaternions(path, q.copy(), np.zeros(len(x), dtype=bool), repairs)
+        return pose
+    zero = norms < ZERO_NORM
+    if np.any(zero):
+        raise PicksegError(path, f"quaternion at sample {int(np.argmax(zero))} has zero norm (qw qx qy qz all 0)")
+    dev = np.abs(norms - 1.0)
+    off = float(dev.max(initial=0.0))
+    if off > UNIT_TOL:
+        repairs.append(f"normalised {int(np.count_nonzero(dev > UNIT_TOL))} non-unit quaternions "
+                       f"(norm off by up to {off:.3g})")
+    del dev
+    flips = np.r_[False, np.einsum("ij,ij->i", q[1:], q[:-1]) < 0]
+    n_flips = int(np.count_nonzero(flips))
+    if n_flips:
+        repairs.append(f"undid {n_flips} quaternion sign flips")
+        norms *= np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)
+    del flips
+    pose = np.empty((len(x), 7))
+    pose[:, :3] = x[:, :3]
+    np.divide(q, norms[:, None], out=pose[:, 3:])
+    return pose
 
 
 def _merge_duplicate_stamps(t, p, q, bad, repairs):

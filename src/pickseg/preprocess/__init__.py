@@ -42,9 +42,9 @@ def preprocess(
     dt = 1.0 / rate_hz
     m = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
     grid = np.arange(m) * dt
-    q, _ = make_continuous(rec.q)
+    q, flips = make_continuous(rec.q)
     # one pass for all seven channels: the kernel weights depend only on the time stamps
-    smooth = nadaraya_watson(t, np.hstack([rec.p, q]), grid, sigma_s)
+    smooth = nadaraya_watson(t, np.hstack([rec.p, q]) if flips else _pose_matrix(rec.p, rec.q), grid, sigma_s)
     p, q = smooth[:, :3], qnormalize(smooth[:, 3:])
     return Motion(
         t=grid,
@@ -56,3 +56,14 @@ def preprocess(
         path=rec.path,
         repairs=list(rec.repairs),
     )
+
+
+def _pose_matrix(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The (N, 7) array ``[p q]``: the loaders' own array when p and q are its two views, else a copy."""
+    base = p.base
+    if (base is not None and base is q.base and isinstance(base, np.ndarray) and base.ndim == 2
+            and base.shape == (len(p), 7) and base.dtype == np.float64 and p.shape == (len(p), 3)
+            and p.strides == base.strides and q.strides == base.strides
+            and p.ctypes.data == base.ctypes.data and q.ctypes.data == base.ctypes.data + 3 * base.strides[1]):
+        return base
+    return np.hstack([p, q])

@@ -2,7 +2,7 @@
 
 The authors' notebook builds the dense N×M weight matrix; a two-minute 500 Hz recording then
 needs gigabytes. Weights beyond ``truncate``·σ are below exp(−truncate²/2) (1.5e-8 at 6σ), so
-summing only the samples inside that window agrees with the dense form to ~1e-8 relative, and
+summing only the samples near each grid point agrees with the dense form to ~1e-8 relative, and
 the cost is O(N + M·W) with W the samples per window.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 TRUNCATE = 6.0
-_BLOCK = 1024  # grid points per block: bounds memory at ~BLOCK·W floats
+_SLAB = 16  # grid points per block: each block is one small dense matrix product
 
 
 def nadaraya_watson(
@@ -21,6 +21,12 @@ def nadaraya_watson(
 
     ``t`` must be sorted. A grid point with no sample inside its window takes the value of the
     nearest sample (where the dense form is 0/0 or dominated by that sample anyway).
+
+    The grid is taken in blocks of ``_SLAB`` points. Every point of a block sums the run of
+    samples from its first point's window start to its last point's window end: at least its
+    own ±``truncate``·σ window, never fewer samples than the dense form minus that tail. The
+    block's weights are then one dense (points × samples) matrix and the sums one matrix product
+    with that run of ``y``: no gathered copy of ``y`` per point, memory bounded by the block.
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -32,26 +38,25 @@ def nadaraya_watson(
     lo = np.searchsorted(t, grid - half, side="left")
     hi = np.searchsorted(t, grid + half, side="right")
     out = np.empty((len(grid), y.shape[1]))
+    den = np.empty(len(grid))
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
-    for b0 in range(0, len(grid), _BLOCK):
-        b1 = min(b0 + _BLOCK, len(grid))
-        lo_b, hi_b, g = lo[b0:b1], hi[b0:b1], grid[b0:b1]
-        width = int((hi_b - lo_b).max(initial=0))
-        if width == 0:
-            out[b0:b1] = y[_nearest(t, g)]
+    for b0 in range(0, len(grid), _SLAB):
+        b1 = min(b0 + _SLAB, len(grid))
+        s0, s1 = int(lo[b0]), int(hi[b1 - 1])  # lo and hi grow with the grid
+        if s1 <= s0:
+            den[b0:b1] = 0.0
             continue
-        idx = lo_b[:, None] + np.arange(width)[None, :]
-        valid = idx < hi_b[:, None]
-        idx = np.minimum(idx, len(t) - 1)
-        d = t[idx] - g[:, None]
-        wts = np.where(valid, np.exp(-(d * d) * inv2s2), 0.0)
-        den = wts.sum(axis=1)
-        num = np.einsum("mw,mwd->md", wts, y[idx])
-        empty = den <= 1e-300
-        if np.any(empty):
-            num[empty] = y[_nearest(t, g[empty])]
-            den[empty] = 1.0
-        out[b0:b1] = num / den[:, None]
+        wts = t[s0:s1][None, :] - grid[b0:b1, None]
+        wts *= wts
+        wts *= -inv2s2
+        np.exp(wts, out=wts)
+        den[b0:b1] = wts.sum(axis=1)
+        np.matmul(wts, y[s0:s1], out=out[b0:b1])
+    empty = (hi <= lo) | (den <= 1e-300)  # no sample within the window: the nearest one
+    if np.any(empty):
+        out[empty] = y[_nearest(t, grid[empty])]
+        den[empty] = 1.0
+    out /= den[:, None]
     return out[:, 0] if squeeze else out
 
 

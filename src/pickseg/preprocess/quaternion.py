@@ -33,16 +33,19 @@ def qnormalize(q: np.ndarray) -> np.ndarray:
 def make_continuous(q: np.ndarray) -> tuple[np.ndarray, int]:
     """Flip signs so consecutive quaternions lie in one hemisphere (q and −q are one rotation).
 
-    Returns the continuous series and how many sign changes were undone.
+    Returns the continuous series and how many sign changes were undone; a series that is
+    already continuous comes back as it is (no copy), so never write into the result.
     """
-    q = np.array(q, dtype=float, copy=True)
+    q = np.asarray(q, dtype=float)
     if len(q) < 2:
         return q, 0
     dots = np.einsum("ij,ij->i", q[1:], q[:-1])
     flips = np.r_[False, dots < 0]
+    n_flips = int(np.count_nonzero(flips))
+    if n_flips == 0:
+        return q, 0
     sign = np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)
-    q *= sign[:, None]
-    return q, int(np.count_nonzero(flips))
+    return q * sign[:, None], n_flips
 
 
 def from_axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
