@@ -9,7 +9,8 @@ An hour at 500 Hz is 1.8 M rows, so the numbers are read by pandas' C parser str
 float64 columns (no Python object per cell). Whenever that fast reader cannot vouch for the
 file — a cell that is not a number, a short or long row, an encoding problem — the file is read
 again line by line by the exact reader, whose refusal names the line and column at fault. Both
-readers give the same numbers for every file the fast one accepts.
+readers give the same numbers for every file the fast one accepts (pandas before 3.0 may round
+the 17th significant digit differently: 1e-14 relative at most, far below any sensor).
 """
 
 from __future__ import annotations
