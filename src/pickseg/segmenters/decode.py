@@ -35,6 +35,14 @@ def decode_free(
         return np.zeros(0, dtype=np.int64)
     d = _chain_len(m, 1, min_len)
     prior = np.zeros(k) if log_prior is None else np.asarray(log_prior, float)
+    if d > 1 and k > 1 and np.all(np.isfinite(loglik)) and np.all(np.isfinite(prior)):
+        return _decode_free_ring(loglik, d, float(switch_penalty), prior)
+    return _decode_free_shift(loglik, d, switch_penalty, prior)
+
+
+def _decode_free_shift(loglik: np.ndarray, d: int, switch_penalty: float, prior: np.ndarray) -> np.ndarray:
+    """:func:`decode_free` as the chain is written: every state shifted one place per frame."""
+    m, k = loglik.shape
     score = np.full((k, d), NEG)
     score[:, 0] = loglik[0] + prior
     enter_from = np.zeros((m, k), dtype=np.int64)  # previous class when a segment starts at t
@@ -61,6 +69,48 @@ def decode_free(
             stayed[t] = take
         enter_from[t] = prev
         score = new + loglik[t][:, None]
+    return _backtrack(score, enter_from, stayed, d, np.arange(k), free=True)
+
+
+def _decode_free_ring(loglik: np.ndarray, d: int, switch_penalty: float, prior: np.ndarray) -> np.ndarray:
+    """:func:`_decode_free_shift` with the same additions in the same order, so the same answer
+    to the last bit, in a third of the time: the chain's first d−1 states live in a ring buffer
+    (the state that leaves the chain's middle makes room for the one that enters), so a frame
+    costs a dozen operations on K-vectors instead of building a new K×d matrix.
+
+    At frame t the slot ``t % (d−1)`` holds chain state d−2 of frame t−1, which either completes
+    into the last state or is overwritten by the segment that starts at t.
+    """
+    m, k = loglik.shape
+    ring = np.full((k, d - 1), NEG)
+    ring[:, 0] = loglik[0] + prior
+    last = np.full(k, NEG)  # the chain's last (repeating) state
+    enter_from = np.zeros((m, k), dtype=np.int64)
+    stayed = np.zeros((m, k), dtype=bool)
+    neg_inf = -np.inf
+    for t in range(1, m):
+        slot = t % (d - 1)
+        adv = ring[:, slot]
+        best = int(last.argmax())
+        top = last[best]
+        last[best] = neg_inf
+        second = int(last.argmax())
+        last[best] = top
+        np.greater_equal(last, adv, out=stayed[t])
+        row = enter_from[t]
+        row.fill(best)
+        row[best] = second
+        enter_best = (last[second] - switch_penalty) + prior[best]
+        np.maximum(last, adv, out=last)
+        np.add(top - switch_penalty, prior, out=adv)  # adv is the slot's view: the new state 0
+        adv[best] = enter_best
+        lt = loglik[t]
+        ring += lt[:, None]
+        last += lt
+    score = np.empty((k, d))
+    score[:, d - 1] = last
+    for j in range(d - 1):
+        score[:, j] = ring[:, (m - 1 - j) % (d - 1)]
     return _backtrack(score, enter_from, stayed, d, np.arange(k), free=True)
 
 

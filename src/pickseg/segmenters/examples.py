@@ -104,9 +104,13 @@ class ExamplesSegmenter(FrameSegmenter):
             from ..feedback.store import FeedbackStore
 
             examples += FeedbackStore(self.feedback_path).examples()
-        if not examples:
+        builtin = not examples
+        if builtin:  # the built-in demonstrations: fitted once, then read from the cache
+            from .builtin_cache import load_builtin, store_builtin
             from .default_examples import default_examples
 
+            if load_builtin(self):
+                return self
             examples = default_examples()
         rng = np.random.default_rng(self.seed)
         xs, ys = [], []
@@ -128,6 +132,8 @@ class ExamplesSegmenter(FrameSegmenter):
         self.means_, self.covs_, self.present_ = means, covs, present
         self.n_examples_ = len(examples)
         self.n_frames_ = int(len(y))
+        if builtin:
+            store_builtin(self)
         return self
 
     # ------------------------------------------------------------------ answering

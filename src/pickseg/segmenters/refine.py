@@ -224,12 +224,15 @@ def split_repeats(
 
     out: list[tuple[int, int, int]] = []
     min_gap = max(2, int(round(min_gap_s * motion.rate_hz)))
-    chans: dict[int, np.ndarray] = {}
+    chans: dict[int, tuple[np.ndarray, float]] = {}  # each class's channel and its peak, once
     for c, a, b in runs(labels):
-        e = chans.setdefault(c, channel(motion, c))
+        if c not in chans:
+            e = channel(motion, c)
+            chans[c] = e, float(e.max(initial=0))
+        e, top = chans[c]
         peak = float(e[a : b + 1].max()) if b >= a else 0.0
         # a stroke is a movement, not the hand's drift: at least min_stroke of the channel's peak
-        least = max(min_peak * peak, min_stroke * float(e.max(initial=0)))
+        least = max(min_peak * peak, min_stroke * top)
         out.extend((c, s, t) for s, t in _split_run(e, a, b, peak, min_len, min_gap, rest_level, least))
     return out
 
