@@ -166,6 +166,7 @@ def test_segments_from_a_segment_json(demo_files, tmp_path):
     (["--scale", "twist=-1"], "between 0 and"),
     (["--goal", "pull=1,2"], "expected 3"),
     (["--weights-per-s", "0"], "must be positive"),
+    (["--smooth", "nan"], "--smooth must be between"),
 ])
 def test_bad_options_are_one_line_errors(demo_files, tmp_path, extra, needle):
     out = tmp_path / "o"
@@ -200,3 +201,31 @@ def test_a_segment_too_short_for_a_primitive_is_refused(demo_files):
     seg = Segmentation.from_times([("twist", 0, 1.0), ("pull", 1.0, 1.001), ("tilt", 1.001, rec.duration)], n, 1000.0)
     with pytest.raises(PicksegError, match="segment 2 \\(pull\\) is too short"):
         DMPSequence().fit(rec, seg)
+
+
+def test_the_readme_example(tmp_path):
+    """scripts/example_bag.py and the README's commands, with what the README says they print."""
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("example_bag", root / "scripts" / "example_bag.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert mod.main([str(tmp_path / "ex")]) == 0
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    code, seg_bag, err = cli("segment", str(tmp_path / "ex" / "pick.bag"))
+    assert code == 0, err
+    assert f"pickseg segment ex/pick.bag               # → {seg_bag.strip()}" in readme
+    code, seg_rtde, err = cli("segment", str(tmp_path / "ex" / "pick_rtde.csv"))
+    assert code == 0 and seg_rtde == seg_bag, err
+    code, out, err = cli("dmp", str(tmp_path / "ex" / "pick.bag"), "--out", str(tmp_path / "t15"),
+                         "--scale", "twist=1.5", "--no-plot")
+    assert code == 0, err
+    doc = json.loads((tmp_path / "t15" / "pick.dmp.json").read_text())
+    (t0, t1), (d0, d1) = doc["primitives"][0]["changed"]["turn_deg"], doc["primitives"][2]["changed"]["travel_mm"]
+    assert 1.35 <= t1 / t0 <= 1.65 and 0.9 <= d1 / d0 <= 1.1
+    assert f"turn {t0:.1f}° → {t1:.1f}°" in out
+    code, seg_repro, err = cli("segment", str(tmp_path / "t15" / "pick.reproduction.csv"))
+    assert code == 0 and [s.split(" (")[0] for s in seg_repro.split(", ")] == ["twist", "tilt", "pull"]

@@ -67,6 +67,10 @@ def add_parser(sub, name, help_text):
     dmp = p.add_argument_group("primitives")
     dmp.add_argument("--weights-per-s", type=float, default=10.0, metavar="N",
                      help="forcing-term basis functions per second of a segment (default 10, at least 10)")
+    dmp.add_argument("--smooth", type=float, default=0.02, metavar="S",
+                     help="Gaussian kernel (s) taking sensor noise out of the poses before learning "
+                          "(default 0.02; 0 learns the poses as logged); errors are always measured "
+                          "against the poses as logged")
     dmp.add_argument("--no-plot", action="store_true", help="skip the figure")
     add_input_args(p)
     return p
@@ -127,8 +131,10 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise PicksegError(out_dir, "--out must be a directory")
-    if args.weights_per_s <= 0:
+    if not args.weights_per_s > 0:
         raise PicksegError(None, f"--weights-per-s must be positive, got {args.weights_per_s:g}")
+    if not 0 <= args.smooth <= 1:
+        raise PicksegError(None, f"--smooth must be between 0 and 1 s, got {args.smooth:g}")
     _check_poses(rec_path, args)
     name = rec_path.stem if rec_path.is_file() else rec_path.name
     files = {"dmps": f"{name}.dmp.json", "reproduction": f"{name}.reproduction.csv"}
@@ -149,17 +155,26 @@ def run(args: argparse.Namespace) -> int:
     except PicksegError as exc:  # name the recording whose segments the option did not fit
         raise PicksegError(rec_path, exc.message) from None
 
-    seq = DMPSequence(weights_per_s=args.weights_per_s).fit(rec, seg)
+    seq = DMPSequence(weights_per_s=args.weights_per_s, smooth_s=args.smooth).fit(rec, seg)
     changed = seq.reproduce(scales, goals) if (scales or goals) else None
     result = changed if changed is not None else seq.reproduction_
 
     provenance = {"pickseg": __version__, "command": "dmp", "segmentation": source,
                   "params": {"weights_per_s": seq.weights_per_s, "min_weights": seq.min_weights,
-                             "alpha_y": seq.alpha_y, "beta_y": seq.beta_y, "regularization": seq.regularization},
+                             "alpha_y": seq.alpha_y, "beta_y": seq.beta_y, "regularization": seq.regularization,
+                             "smooth_s": seq.smooth_s},
                   "input": {"rate_hz": args.rate, "sigma_s": args.sigma, "frame": args.frame,
                             "topic": args.topic, "frames": args.frames},
                   "repairs": list(rec.repairs)}
     doc = dmp_document(seq, rec_path.name, source, scales, goals, provenance, files)
+    if changed is not None:  # what the change did, segment by segment (learned → changed)
+        from ..dmp.trajectory import displacement
+
+        for prim, entry in zip(seq.primitives_, doc["primitives"]):
+            before = displacement(seq.reproduction_, prim.first, prim.last)
+            after = displacement(changed, prim.first, prim.last)
+            entry["changed"] = {"turn_deg": [round(before[0], 3), round(after[0], 3)],
+                                "travel_mm": [round(before[1], 3), round(after[1], 3)]}
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / files["reproduction"], trajectory_csv_text(result))
     atomic_write_text(out_dir / files["dmps"], json.dumps(doc, indent=1) + "\n")
@@ -176,6 +191,9 @@ def run(args: argparse.Namespace) -> int:
     for i, (prim, err) in enumerate(zip(seq.primitives_, seq.errors_)):
         change = f"  scale ×{scales[i]:g}" if i in scales else ""
         change += "  new goal" if i in goals else ""
+        if changed is not None:
+            (t0, t1), (d0, d1) = doc["primitives"][i]["changed"]["turn_deg"], doc["primitives"][i]["changed"]["travel_mm"]
+            change += f"{':' if change else ' '} turn {t0:.1f}° → {t1:.1f}°, travel {d0:.1f} → {d1:.1f} mm"
         print(f"  {i + 1:>2} {prim.label:<10} {prim.first / prim.rate_hz:7.2f}–{prim.last / prim.rate_hz:.2f} s  "
               f"RMS {err.rms_position_mm:.2f} mm  {err.rms_orientation_deg:.2f}°{change}")
     print("wrote " + ", ".join(str(out_dir / f) for f in files.values()))

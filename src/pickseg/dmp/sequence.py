@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import PicksegError
 from ..types import Recording, Segmentation
 from .primitive import DMPParams, Primitive, fit_primitive, start_velocity
-from .trajectory import Trajectory, pose_errors, resample, spans_on_grid
+from .trajectory import Trajectory, pose_errors, resample, smoothed, spans_on_grid
 
 
 @dataclass
@@ -35,12 +35,14 @@ class DMPSequence:
     """
 
     def __init__(self, weights_per_s: float = 10.0, min_weights: int = 10, alpha_y: float = 25.0,
-                 beta_y: float = 6.25, regularization: float = 1e-6, rate_hz: float | None = None) -> None:
+                 beta_y: float = 6.25, regularization: float = 1e-6, smooth_s: float = 0.02,
+                 rate_hz: float | None = None) -> None:
         self.weights_per_s = weights_per_s
         self.min_weights = min_weights
         self.alpha_y = alpha_y
         self.beta_y = beta_y
         self.regularization = regularization
+        self.smooth_s = smooth_s
         self.rate_hz = rate_hz
 
     @property
@@ -48,12 +50,17 @@ class DMPSequence:
         return DMPParams(self.weights_per_s, self.min_weights, self.alpha_y, self.beta_y, self.regularization)
 
     def fit(self, recording: Recording, segmentation: Segmentation) -> "DMPSequence":
-        """Learn ``primitives_`` from the recording (at its own rate) cut where the segmentation cuts."""
+        """Learn ``primitives_`` from the recording (at its own rate) cut where the segmentation cuts.
+
+        The primitives learn the recording smoothed by ``smooth_s`` (sensor noise out); their
+        errors are measured against the recording as logged (resampled to its grid).
+        """
         if self.weights_per_s <= 0 or self.min_weights < 2:
             raise PicksegError(None, "weights_per_s must be positive and min_weights at least 2")
         self.demonstration_ = resample(recording, self.rate_hz)
         spans = spans_on_grid(segmentation, self.demonstration_, recording.name)
-        y = self.demonstration_.y
+        self.smoothed_ = smoothed(self.demonstration_, self.smooth_s)
+        y = self.smoothed_.y
         rate = self.demonstration_.rate_hz
         self.primitives_: list[Primitive] = [fit_primitive(lab, y, a, b, rate, self.params) for lab, a, b in spans]
         self.start_velocity_ = start_velocity(y, 0, rate)
@@ -73,7 +80,7 @@ class DMPSequence:
         scales, goals = scales or {}, goals or {}
         demo = self.demonstration_
         out = np.empty((len(demo), 7))
-        y, yd = demo.y[0].copy(), self.start_velocity_.copy()
+        y, yd = self.smoothed_.y[0].copy(), self.start_velocity_.copy()
         out[0] = y
         for i, prim in enumerate(self.primitives_):
             poses, yd = prim.run(y, yd, scale=scales.get(i, 1.0), goal=goals.get(i))

@@ -56,6 +56,22 @@ def resample(rec: Recording, rate_hz: float | None = None) -> Trajectory:
     return Trajectory(p, q, rate)
 
 
+def smoothed(traj: Trajectory, sigma_s: float) -> Trajectory:
+    """``traj`` through a Gaussian kernel of ``sigma_s`` seconds (ends held), q renormalised.
+
+    A logger's sensor noise is small in pose but dominates velocity and acceleration at
+    hundreds of hertz, which is what a DMP is fitted to and what a primitive hands the next one.
+    """
+    if sigma_s <= 0:
+        return traj
+    from scipy.ndimage import gaussian_filter1d
+
+    sigma = sigma_s * traj.rate_hz
+    p = gaussian_filter1d(traj.p, sigma, axis=0, mode="nearest")
+    q = gaussian_filter1d(traj.q, sigma, axis=0, mode="nearest")
+    return Trajectory(p, q / np.linalg.norm(q, axis=1, keepdims=True), traj.rate_hz)
+
+
 def spans_on_grid(seg: Segmentation, traj: Trajectory, name: str | None = None) -> list[tuple[str, int, int]]:
     """Each segment as (label, first, last) grid indices; neighbours share their join sample.
 
@@ -89,3 +105,11 @@ def pose_errors(a: Trajectory, b: Trajectory, first: int, last: int) -> tuple[fl
     dp = np.linalg.norm(a.p[sl] - b.p[sl], axis=1) * 1000.0
     dq = np.degrees(rotation_angle(a.q[sl], b.q[sl]))
     return float(np.sqrt(np.mean(dp**2))), float(np.sqrt(np.mean(dq**2)))
+
+
+def displacement(traj: Trajectory, first: int, last: int) -> tuple[float, float]:
+    """How far a segment turns and travels: the largest rotation (degrees) from its first pose,
+    and the distance (mm) from its first to its last position."""
+    turn = float(np.degrees(rotation_angle(traj.q[first: last + 1], traj.q[first]).max()))
+    travel = float(np.linalg.norm(traj.p[last] - traj.p[first]) * 1000.0)
+    return turn, travel
