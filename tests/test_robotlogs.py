@@ -262,3 +262,50 @@ def test_the_page_lists_and_loads_bags(forms):
         got = ws.recording(rows[name]["path"])
         assert got["n_samples"] == ref["n_samples"]
         assert np.allclose(got["channels"]["w_1"], ref["channels"]["w_1"], atol=1e-3)
+
+
+def test_a_long_bag_streams_into_arrays(tmp_path):
+    """Memory grows by the arrays' bytes per message, not by a message object's (~1 kB) each."""
+    import tracemalloc
+
+    from pickseg.io.rosbag import load_rosbag
+
+    peaks = {}
+    for n in (3000, 15000):
+        t = np.arange(n) / 500.0
+        p = np.column_stack([0.01 * np.sin(t), 0.01 * np.cos(t), 0.001 * t])
+        q = from_axis_angle(np.array([0.0, 0.0, 1.0]), 0.1 * t)
+        bag = write_pose_bag(tmp_path / f"long{n}", t, p, q, storage="mcap")
+        tracemalloc.start()
+        rec = load_rosbag(bag)
+        peaks[n] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert len(rec) == n
+    per_message = (peaks[15000] - peaks[3000]) / 12000
+    assert per_message < 400, f"{per_message:.0f} bytes per message"
+
+
+def test_evaluate_scores_a_folder_of_bags(forms, tmp_path):
+    import shutil
+
+    test = tmp_path / "ds" / "test"
+    test.mkdir(parents=True)
+    labels = forms["mat"].with_name("demo.labels.json").read_text()
+    shutil.copytree(forms["sqlite3"], test / "run1")
+    shutil.copy(forms["ros1"], test / "run2.bag")
+    shutil.copy(forms["rtde_space"], test / "run3.csv")
+    for name in ("run1", "run2", "run3"):
+        (test / f"{name}.labels.json").write_text(labels)
+    import contextlib
+    import io
+
+    from pickseg.cli import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        code = main(["evaluate", str(tmp_path / "ds"), "--method", "rules", "--no-plots", "--no-progress"])
+    assert code == 0
+    metrics = json.loads((tmp_path / "ds" / "eval" / "metrics.json").read_text())
+    text = json.dumps(metrics)
+    assert all(name in text for name in ("run1", "run2", "run3"))
+    assert "rules: 9 / 9" in out.getvalue()
