@@ -63,6 +63,7 @@ class Motion:
     q: np.ndarray | None = None
     path: Path | None = None
     repairs: list[str] = field(default_factory=list)
+    advice: list[str] = field(default_factory=list)  # what looks wrong with the input, and the fix
 
     @property
     def name(self) -> str:

@@ -40,4 +40,6 @@ def load_motion(path: str | Path, args: argparse.Namespace):
                    topic=getattr(args, "topic", None), frames=getattr(args, "frames", None))
     if motion.repairs:
         warn(f"{path}: repaired " + "; ".join(motion.repairs))
+    for advice in motion.advice:
+        warn(f"{path}: {advice}")
     return motion

@@ -151,7 +151,8 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
                              topic=args.topic, frames=args.frames)
         result = _WORKER["seg"].predict(motion)
         result.recording = path.name
-        notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(result.notes)
+        notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(motion.advice) \
+            + list(result.notes)
         return path, result.to_dict(), None, notes
     except PicksegError as exc:
         return path, None, str(exc) if exc.path else f"{path}: {exc}", []

@@ -111,4 +111,10 @@ def recording_to_motion(rec: Recording, rate_hz: float = 20.0, sigma_s: float = 
     if len(motion) < 2:
         raise PicksegError(path, f"at {rate_hz:g} Hz its {rec.duration:.3g} s give only {len(motion)} sample; "
                                  "use a higher --rate")
+    if frame is None:  # no --frame at all: say so when the poses are plainly not in {F}
+        from ..preprocess.frame import frame_advice
+
+        advice = frame_advice(rec)
+        if advice:
+            motion.advice.append(advice)
     return motion

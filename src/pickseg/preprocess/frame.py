@@ -13,6 +13,28 @@ from ..types import Recording
 from .quaternion import from_matrix, make_continuous, qconj, qmul, qnormalize, to_matrix
 
 
+FAR_FROM_F_M = 0.2  # a hand holding the fruit starts within centimetres of {F}'s origin
+
+
+def frame_advice(rec: Recording) -> str | None:
+    """One sentence when ``rec`` is plainly not in {F}: its first position is far from the origin.
+
+    {F} sits at the fruit the hand holds, so a demonstration in {F} starts within a few
+    centimetres of its origin; a UR logger's base frame puts the tool 0.3–1 m away. The
+    orientation says nothing either way (the gripper may hold the fruit at any angle).
+    """
+    if len(rec.p) == 0:
+        return None
+    first = np.asarray(rec.p[0], float)
+    dist = float(np.linalg.norm(first))
+    if not np.isfinite(dist) or dist <= FAR_FROM_F_M:
+        return None
+    return (f"the first pose is {dist:.2f} m from the origin of the fruit frame {{F}} (at "
+            f"{', '.join(f'{c:.2f}' for c in first)} m): the poses look logged in the robot's base frame; "
+            "pass --frame initial (the first pose is {F}) or --frame FILE.json ({F}'s pose), or --frame fruit "
+            "if they really are in {F}")
+
+
 @dataclass(frozen=True)
 class Frame:
     """{F} seen from the base frame: its origin (m) and orientation (unit quaternion)."""
