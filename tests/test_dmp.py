@@ -229,3 +229,24 @@ def test_the_readme_example(tmp_path):
     assert f"turn {t0:.1f}° → {t1:.1f}°" in out
     code, seg_repro, err = cli("segment", str(tmp_path / "t15" / "pick.reproduction.csv"))
     assert code == 0 and [s.split(" (")[0] for s in seg_repro.split(", ")] == ["twist", "tilt", "pull"]
+
+
+def test_a_primitive_started_elsewhere_moves_as_demonstrated_from_there(demo_files):
+    """Re-anchoring is a symmetry: a shifted, turned start gives the same motion shifted and turned."""
+    from pickseg.preprocess.quaternion import from_axis_angle, qmul
+
+    rec = load_recording(demo_files["mat"])
+    truth = read_labels(demo_files["mat"], int(np.floor(rec.duration * 20 + 1e-9)) + 1, 20.0)
+    seq = DMPSequence().fit(rec, truth)
+    prim = seq.primitives_[0]
+    y0 = seq.smoothed_.y[prim.first]
+    base, _ = prim.run(y0, np.zeros(6))
+    turn = from_axis_angle(np.array([0.3, 0.9, -0.2]), 0.7)
+    y1 = np.r_[y0[:3] + [0.1, -0.05, 0.2], qmul(y0[3:], turn)]  # start turned by `turn` (right-multiplied)
+    moved, _ = prim.run(y1, np.zeros(6))
+    assert np.allclose(moved[:, :3] - y1[:3], base[:, :3] - y0[:3], atol=1e-6)
+    want_q = qmul(base[:, 3:], np.broadcast_to(turn, (len(base), 4)))
+    assert np.allclose(np.abs(np.sum(moved[:, 3:] * want_q, axis=1)), 1.0, atol=1e-8)
+    # and a scale of 2 doubles the travel from the start
+    doubled, _ = prim.run(y0, np.zeros(6), scale=2.0)
+    assert np.allclose(doubled[:, :3] - y0[:3], 2 * (base[:, :3] - y0[:3]), atol=1e-6)

@@ -309,3 +309,26 @@ def test_evaluate_scores_a_folder_of_bags(forms, tmp_path):
     text = json.dumps(metrics)
     assert all(name in text for name in ("run1", "run2", "run3"))
     assert "rules: 9 / 9" in out.getvalue()
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap", "ros1"])
+def test_compressed_bags(tmp_path, storage):
+    t, p, q = _pose()
+    bag = write_pose_bag(tmp_path / ("c.bag" if storage == "ros1" else "c"), t, p, q, storage=storage, compress=True)
+    rec = load_recording(bag)
+    assert np.allclose(rec.p, p) and np.allclose(np.abs(np.sum(rec.q * q, axis=1)), 1.0)
+
+
+def test_a_humble_sqlite_bag_without_message_definitions(tmp_path):
+    """ROS 2 before Iron stores no message definitions in the .db3: the built-in types read it."""
+    import sqlite3
+
+    t, p, q = _pose()
+    bag = write_pose_bag(tmp_path / "humble", t, p, q)
+    con = sqlite3.connect(bag / "humble.db3")
+    con.execute("DROP TABLE message_definitions")
+    con.execute("UPDATE schema SET schema_version = 3")
+    con.commit()
+    con.close()
+    rec = load_recording(bag)
+    assert np.allclose(rec.p, p)

@@ -20,11 +20,13 @@ DEFAULT_START_NS = 1_700_000_000_000_000_000  # header stamps count from a plaus
 def write_pose_bag(path: str | Path, t: np.ndarray, p: np.ndarray, q: np.ndarray, *, topic: str = "/tcp_pose",
                    message: str = "PoseStamped", storage: str = "sqlite3", frame_id: str = "base",
                    child_frame_id: str = "tool0", start_ns: int = DEFAULT_START_NS,
-                   extra: dict[str, list[str]] | None = None) -> Path:
+                   extra: dict[str, list[str]] | None = None, compress: bool = False) -> Path:
     """Write poses ``p`` (N, 3) m and ``q`` (N, 4) ``qw qx qy qz`` at times ``t`` (N,) s.
 
     ``extra`` maps further topic names to ``std_msgs/String`` payloads (one message each, spread
-    over the recording): unrelated traffic as a real bag has. Refuses an existing ``path``.
+    over the recording): unrelated traffic as a real bag has. ``compress``: LZ4 chunks (ROS 1) or
+    zstd messages (ROS 2), as ``rosbag record --lz4`` / ``ros2 bag record --compression-mode
+    message`` write them. Refuses an existing ``path``.
     """
     if storage not in STORAGES:
         raise PicksegError(path, f"unknown bag storage {storage!r} (one of {', '.join(STORAGES)})")
@@ -46,7 +48,7 @@ def write_pose_bag(path: str | Path, t: np.ndarray, p: np.ndarray, q: np.ndarray
                "TransformStamped": "geometry_msgs/msg/TransformStamped",
                "TFMessage": "tf2_msgs/msg/TFMessage"}[message]
     serialize = store.serialize_ros1 if ros1 else store.serialize_cdr
-    writer = _open_writer(path, storage)
+    writer = _open_writer(path, storage, compress)
     with writer:
         conn = writer.add_connection(topic, msgtype, typestore=store)
         extras = [(writer.add_connection(name, "std_msgs/msg/String", typestore=store), texts)
@@ -62,15 +64,21 @@ def write_pose_bag(path: str | Path, t: np.ndarray, p: np.ndarray, q: np.ndarray
     return path
 
 
-def _open_writer(path: Path, storage: str):
+def _open_writer(path: Path, storage: str, compress: bool):
     if storage == "ros1":
         from rosbags.rosbag1 import Writer
 
-        return Writer(path)
-    from rosbags.rosbag2 import StoragePlugin, Writer
+        writer = Writer(path)
+        if compress:
+            writer.set_compression(Writer.CompressionFormat.LZ4)
+        return writer
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-    return Writer(path, version=Writer.VERSION_LATEST, storage_plugin=plugin)
+    writer = Writer(path, version=Writer.VERSION_LATEST, storage_plugin=plugin)
+    if compress:
+        writer.set_compression(CompressionMode.MESSAGE, CompressionFormat.ZSTD)
+    return writer
 
 
 def _pose_message(store, message: str, ns: int, p, q, frame_id: str, child: str, seq: int, ros1: bool):
