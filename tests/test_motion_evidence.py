@@ -130,3 +130,57 @@ def test_model_round_trips_through_a_dict():
     again = SegmentModel.from_dict(json.loads(json.dumps(model.to_dict())))
     motion, _ = task(rng)
     assert again.decode(motion) == model.decode(motion)
+
+
+def test_single_primitive_examples_still_segment_a_sequence():
+    """Examples that each hold one primitive teach no order: a sequence of them is still cut."""
+    rng = np.random.default_rng(5)
+    recs = [make_motion([(lab, d, 1.0 * rng.uniform(0.9, 1.1), 0.3)], rng, 0.002)
+            for lab, d in (("reach", [1, 0, 0]), ("lift", [0, 0, 1])) for _ in range(4)]
+    model = SegmentModel().fit(recs)
+    motion, spans = make_motion([("reach", [1, 0, 0], 1.0, 0.3), ("lift", [0, 0, 1], 1.0, 0.3),
+                                 ("reach", [1, 0, 0], 1.0, 0.3)], rng, 0.002)
+    pred = model.decode(motion)
+    assert [lab for lab, _, _ in pred] == ["reach", "lift", "reach"]
+
+
+def test_decoder_changes_class_where_the_change_is_cheap():
+    from pickseg.segmenters.decode import decode_free
+
+    ll = np.zeros((40, 2))
+    ll[:18, 0] = ll[22:, 1] = 1.0  # the evidence is ambiguous on frames 18-21
+    pen = np.full(40, 50.0)
+    pen[21] = 1.0
+    out = decode_free(ll, 3, pen)
+    assert out[20] == 0 and out[21] == 1  # the change happens exactly where it is cheap
+
+
+def drifting_stroke() -> Motion:
+    """One bell of speed whose direction turns by 72° from x (pull) towards y (slide)."""
+    n = 60
+    tau = np.linspace(0, 1, n)
+    speed = 6 * tau**2 * (1 - tau) ** 2
+    ang = np.linspace(0, 0.4 * np.pi, n)
+    v = np.vstack([np.zeros((10, 3)), np.stack([speed * np.cos(ang), speed * np.sin(ang), 0 * speed], 1),
+                   np.zeros((10, 3))])
+    return Motion(t=np.arange(len(v)) / RATE, v=v, w=np.full_like(v, 1e-4), rate_hz=RATE)
+
+
+@pytest.mark.parametrize("method", ["examples"])
+def test_one_drifting_stroke_is_one_table_i_primitive(method):
+    from pickseg.segmenters import get_segmenter
+
+    m = drifting_stroke()
+    assert len(get_segmenter(method).fit().predict(m).segments) == 1
+    assert len(get_segmenter("rules", stroke_weight=10.0).fit().predict(m).segments) == 1
+    # without the stroke evidence its axis shares' drift is read as a second primitive
+    assert len(get_segmenter(method, stroke_weight=0.0).fit().predict(m).segments) == 2
+
+
+def test_per_frame_penalties_give_the_same_answer_on_both_decoder_paths():
+    from pickseg.segmenters.decode import _decode_free_ring, _decode_free_shift
+
+    rng = np.random.default_rng(0)
+    ll = rng.normal(size=(120, 4))
+    pen = rng.uniform(0.5, 20, 120)
+    assert np.array_equal(_decode_free_ring(ll, 6, pen, np.zeros(4)), _decode_free_shift(ll, 6, pen, np.zeros(4)))

@@ -22,27 +22,31 @@ def _chain_len(m: int, n_segments: int, min_len: int) -> int:
 
 
 def decode_free(
-    loglik: np.ndarray, min_len: int, switch_penalty: float, log_prior: np.ndarray | None = None
+    loglik: np.ndarray, min_len: int, switch_penalty: float | np.ndarray, log_prior: np.ndarray | None = None
 ) -> np.ndarray:
     """Best class per frame, in runs of at least ``min_len`` frames.
 
     ``loglik`` is (M, K); returns (M,) class indices. ``switch_penalty`` is paid per change
-    of class, which is what keeps noisy frames from fragmenting a primitive.
+    of class, which is what keeps noisy frames from fragmenting a primitive; an (M,) array
+    makes a change at frame t cost ``switch_penalty[t]`` (cheap between strokes, dear inside one).
     """
     loglik = np.asarray(loglik, float)
     m, k = loglik.shape
     if m == 0:
         return np.zeros(0, dtype=np.int64)
     d = _chain_len(m, 1, min_len)
+    penalty = np.broadcast_to(np.asarray(switch_penalty, float), (m,))
     prior = np.zeros(k) if log_prior is None else np.asarray(log_prior, float)
     if d > 1 and k > 1 and np.all(np.isfinite(loglik)) and np.all(np.isfinite(prior)):
-        return _decode_free_ring(loglik, d, float(switch_penalty), prior)
-    return _decode_free_shift(loglik, d, switch_penalty, prior)
+        return _decode_free_ring(loglik, d, penalty, prior)
+    return _decode_free_shift(loglik, d, penalty, prior)
 
 
-def _decode_free_shift(loglik: np.ndarray, d: int, switch_penalty: float, prior: np.ndarray) -> np.ndarray:
-    """:func:`decode_free` as the chain is written: every state shifted one place per frame."""
+def _decode_free_shift(loglik: np.ndarray, d: int, penalty: np.ndarray, prior: np.ndarray) -> np.ndarray:
+    """:func:`decode_free` as the chain is written: every state shifted one place per frame
+    (``penalty``: the switch penalty, one number or one per frame)."""
     m, k = loglik.shape
+    penalty = np.broadcast_to(np.asarray(penalty, float), (m,))
     score = np.full((k, d), NEG)
     score[:, 0] = loglik[0] + prior
     enter_from = np.zeros((m, k), dtype=np.int64)  # previous class when a segment starts at t
@@ -53,7 +57,7 @@ def _decode_free_shift(loglik: np.ndarray, d: int, switch_penalty: float, prior:
         order = np.argsort(-done, kind="stable")
         best, second = order[0], (order[1] if k > 1 else order[0])
         prev = np.where(cls == best, second, best)
-        enter = done[prev] - switch_penalty + prior
+        enter = done[prev] - penalty[t] + prior
         new = np.empty((k, d))
         if d == 1:
             stay = score[:, 0]
@@ -72,7 +76,7 @@ def _decode_free_shift(loglik: np.ndarray, d: int, switch_penalty: float, prior:
     return _backtrack(score, enter_from, stayed, d, np.arange(k), free=True)
 
 
-def _decode_free_ring(loglik: np.ndarray, d: int, switch_penalty: float, prior: np.ndarray) -> np.ndarray:
+def _decode_free_ring(loglik: np.ndarray, d: int, penalty: np.ndarray, prior: np.ndarray) -> np.ndarray:
     """:func:`_decode_free_shift` with the same additions in the same order, so the same answer
     to the last bit, in a third of the time: the chain's first d−1 states live in a ring buffer
     (the state that leaves the chain's middle makes room for the one that enters), so a frame
@@ -82,6 +86,7 @@ def _decode_free_ring(loglik: np.ndarray, d: int, switch_penalty: float, prior: 
     into the last state or is overwritten by the segment that starts at t.
     """
     m, k = loglik.shape
+    penalty = np.broadcast_to(np.asarray(penalty, float), (m,))
     ring = np.full((k, d - 1), NEG)
     ring[:, 0] = loglik[0] + prior
     last = np.full(k, NEG)  # the chain's last (repeating) state
@@ -89,6 +94,7 @@ def _decode_free_ring(loglik: np.ndarray, d: int, switch_penalty: float, prior: 
     stayed = np.zeros((m, k), dtype=bool)
     neg_inf = -np.inf
     for t in range(1, m):
+        switch_penalty = penalty[t]
         slot = t % (d - 1)
         adv = ring[:, slot]
         best = int(last.argmax())

@@ -25,6 +25,9 @@ from .frames import FrameSegmenter
 from .rules import rules_posterior
 
 MODEL_FORMAT = "pickseg-examples-model/1"
+STROKE_WEIGHT = 10.0
+"""A change of primitive inside one stroke costs this many times more than between two: the
+learned evidence is sure enough to use where strokes are (Table I's rules alone keep 0)."""
 
 
 def _random_rotations(rng: np.random.Generator, n: int, max_deg: float) -> np.ndarray:
@@ -50,7 +53,8 @@ class ExamplesSegmenter(FrameSegmenter):
         learned from: a rest says nothing about which primitive it belongs to.
     feedback_path: a feedback store whose corrections are added to the examples at ``fit``.
     seed: for the augmentation (the same seed gives the same model).
-    decoding: the decoding parameters of :class:`~pickseg.segmenters.frames.FrameSegmenter`.
+    decoding: the decoding parameters of :class:`~pickseg.segmenters.frames.FrameSegmenter`
+        (``stroke_weight`` defaults to :data:`STROKE_WEIGHT` here).
     """
 
     name = "examples"
@@ -67,6 +71,7 @@ class ExamplesSegmenter(FrameSegmenter):
         seed: int = 0,
         **decoding,
     ) -> None:
+        decoding.setdefault("stroke_weight", STROKE_WEIGHT)
         super().__init__(**decoding)
         self.learned_weight = learned_weight
         self.augment = augment

@@ -31,6 +31,9 @@ class FrameSegmenter(Segmenter):
     gain: weight of the per-frame evidence against the switching cost.
     onset_threshold: fraction of a primitive's peak that marks its onset.
     split_gap_s: a rest at least this long splits two identical primitives in a row.
+    stroke_weight: how much dearer a change of primitive is inside a stroke (at the speed peak)
+        than between two (at a speed minimum or in a rest): a real hand's axis shares drift
+        within one stroke, and that drift is no new primitive.
     """
 
     def __init__(
@@ -42,6 +45,7 @@ class FrameSegmenter(Segmenter):
         gain: float = 3.0,
         onset_threshold: float = 0.04,
         split_gap_s: float = 0.2,
+        stroke_weight: float = 0.0,
     ) -> None:
         self.min_duration_s = min_duration_s
         self.switch_penalty = switch_penalty
@@ -50,6 +54,7 @@ class FrameSegmenter(Segmenter):
         self.gain = gain
         self.onset_threshold = onset_threshold
         self.split_gap_s = split_gap_s
+        self.stroke_weight = stroke_weight
 
     def posterior(self, motion: Motion) -> tuple[np.ndarray, Frames]:  # pragma: no cover - abstract
         """P(primitive | frame), (M, 5) in LABELS order, and the frame features."""
@@ -60,13 +65,24 @@ class FrameSegmenter(Segmenter):
         so that the output rate does not change the answer."""
         return self.gain * (REFERENCE_RATE_HZ / motion.rate_hz) * f.activity[:, None] * np.log(post)
 
+    def switch_penalties(self, motion: Motion) -> np.ndarray | float:
+        """Cost of a change of primitive at each frame: the switch penalty, raised by up to
+        ``stroke_weight`` times inside a stroke, and left as it is in a valley of speed between
+        two strokes or where the hand rests (see :func:`~pickseg.segmenters.motion.in_stroke`)."""
+        if self.stroke_weight <= 0 or len(motion) < 3:
+            return self.switch_penalty
+        from .motion import combined_speed, in_stroke
+
+        inside = in_stroke(combined_speed(motion, angular_weight=1.0), motion.rate_hz)
+        return self.switch_penalty * (1.0 + self.stroke_weight * inside)
+
     def min_len(self, motion: Motion) -> int:
         return max(1, int(round(self.min_duration_s * motion.rate_hz)))
 
     def predict(self, motion: Motion) -> Segmentation:
         post, f = self.posterior(motion)
         min_len = self.min_len(motion)
-        labels = decode_free(self.loglik(motion, post, f), min_len, self.switch_penalty)
+        labels = decode_free(self.loglik(motion, post, f), min_len, self.switch_penalties(motion))
         labels = refine_onsets(motion, labels, min_len, self.onset_threshold)
         labels = absorb_tails(motion, labels)
         segs = split_repeats(motion, labels, min_len, min_gap_s=self.split_gap_s)

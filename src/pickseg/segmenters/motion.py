@@ -107,6 +107,26 @@ def motion_evidence(
     )
 
 
+def in_stroke(speed: np.ndarray, rate_hz: float, window_s: float = 0.5, rest: float = 0.1) -> np.ndarray:
+    """0 … 1 per frame: how surely the hand is inside one stroke rather than between two.
+
+    A frame is between strokes when its speed is low against the highest speed on *both* sides
+    within ``window_s`` (a valley), or when the hand rests (below ``rest`` of its peak); the
+    falling tail of a stroke into a rest is still inside it. Continuous, so that the answer
+    does not jump with the sampling rate.
+    """
+    from scipy.ndimage import maximum_filter1d
+
+    s = np.asarray(speed, float)
+    if s.size == 0:
+        return s
+    k = max(1, int(round(window_s * rate_hz)))
+    left = maximum_filter1d(s, size=k + 1, origin=k // 2, mode="nearest")  # max of s[t−k … t]
+    right = maximum_filter1d(s[::-1], size=k + 1, origin=k // 2, mode="nearest")[::-1]  # s[t … t+k]
+    valley = s / (np.minimum(left, right) + EPS)
+    return np.clip((valley - 0.5) / 0.4, 0.0, 1.0) * np.clip((s - 0.5 * rest) / rest, 0.0, 1.0)
+
+
 def pauses(speed: np.ndarray, level: float, min_frames: int = 2) -> list[tuple[int, int]]:
     """Runs of frames (start, end inclusive) where the speed stays below ``level``."""
     quiet = np.r_[False, np.asarray(speed) < level, False]

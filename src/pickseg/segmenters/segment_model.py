@@ -191,6 +191,8 @@ class SegmentModel:
     augment, max_misalignment_deg, tempo_range, size_range: copies of each training span with
         the frame rotated, the tempo and the size changed (other people, other labs).
     smoothing: pseudo-count of every transition, so an order never seen is unlikely, not impossible.
+    spread: least variance of a learned label's span features, as a share of the variance of
+        arbitrary spans: what one person's few examples cannot show of how others vary.
     disabled: pieces of motion evidence left out (any of :data:`EVIDENCE`), for ablations.
     """
 
@@ -203,6 +205,7 @@ class SegmentModel:
     tempo_range: tuple[float, float] = (0.75, 1.33)
     size_range: tuple[float, float] = (0.8, 1.25)
     smoothing: float = 0.5
+    spread: float = 0.02
     disabled: tuple[str, ...] = ()
     angular_weight: float = 0.0
     pause_levels: tuple[float, ...] = (0.6, 1.0, 1.6)
@@ -305,7 +308,7 @@ class SegmentModel:
         bgc = np.vstack(bg_cut)
         self.bg_span_ = _Gauss.fit(bg, 1e-4 * np.ones(bg.shape[1]))
         self.bg_cut_ = _Gauss.fit(bgc, 1e-4 * np.ones(bgc.shape[1]))
-        floor = 0.02 * self.bg_span_.var + 1e-3
+        floor = self.spread * self.bg_span_.var + 1e-3
         self.span_models_ = {}
         for lab, xs in spans_x.items():
             self.span_models_[lab] = _Gauss.fit(self._augment(np.array(xs), rng), floor)
@@ -338,7 +341,12 @@ class SegmentModel:
         return np.vstack([x, rep])
 
     def _fit_transitions(self, seqs: list[list[str]]) -> None:
-        """Order of movement labels (pauses see-through), and where pauses come."""
+        """Order of movement labels (pauses see-through), and where pauses come.
+
+        Only recordings of two or more movement units teach an order: single-primitive
+        examples say nothing of what follows what, so without sequences every order (and the
+        end) is equally likely.
+        """
         moves = [lab for lab in self.labels_ if lab not in self._pause]
         ctx = ["<start>"] + moves
         nxt = moves + ["<end>"]
@@ -346,6 +354,8 @@ class SegmentModel:
         T = np.full((len(ctx), len(nxt)), a)
         P = np.full((len(ctx), len(self.pause_labels_) + 1), a)  # last column: no pause follows
         for seq in seqs:
+            if sum(lab not in self._pause for lab in seq) < 2:
+                continue
             prev = "<start>"
             pending = None
             for lab in seq + ["<end>"]:
