@@ -12,7 +12,7 @@ from pickseg.synth.dataset import write_demo
 from pickseg.types import Recording
 
 
-BASE_Q = from_axis_angle(np.array([1.0, 0.0, 0.0]), np.array(np.pi))  # {F} seen from the base
+BASE_Q = from_axis_angle(np.array([0.0, 0.0, 1.0]), np.array(np.pi / 2))  # {F} seen from the base
 BASE_ORIGIN = np.array([0.45, -0.25, 0.30])
 
 
@@ -46,11 +46,12 @@ def test_the_cli_warns_once_and_the_fix_works(recordings, capsys):
     from pickseg.cli import main
 
     assert main(["segment", str(recordings / "base.mat"), "--method", "rules"]) == 0
-    err = capsys.readouterr().err
-    assert err.count("look logged in the robot's base frame") == 1
+    wrong = capsys.readouterr()
+    assert wrong.err.count("look logged in the robot's base frame") == 1 and "--frame" in wrong.err
     spec = ",".join(f"{v:.12g}" for v in [*BASE_ORIGIN, *BASE_Q])  # {F}'s pose in the base frame
     assert main(["segment", str(recordings / "base.mat"), "--method", "rules", "--frame", spec]) == 0
     fixed = capsys.readouterr()
     assert "base frame" not in fixed.err
     assert main(["segment", str(recordings / "fruit.mat"), "--method", "rules"]) == 0
-    assert fixed.out == capsys.readouterr().out  # {F}'s pose recovers the {F} answer
+    right = capsys.readouterr().out
+    assert fixed.out == right != wrong.out  # x and y swapped: wrong in the base frame, right in {F}

@@ -15,6 +15,7 @@ from ..errors import PicksegError
 # (module, help) in the order --help lists them
 COMMANDS = [
     ("demo", "offline end-to-end run on the paper-shaped synthetic dataset"),
+    ("example", "write a small example recording to try the commands on"),
     ("synth", "write a synthetic dataset (train/ and test/ with labels)"),
     ("segment", "segment recordings into primitives"),
     ("evaluate", "segment a dataset's test recordings and score them"),

@@ -48,6 +48,10 @@ def add_parser(sub, name, help_text):
     p.add_argument("--parse-with-llm", action="store_true",
                    help="guided method: let the --llm model read the sentence (the built-in parser is the fallback)")
     p.add_argument("--format", choices=["text", "json"], default="text", help="output form (default text)")
+    p.add_argument("--explain", action="store_true",
+                   help="show the evidence behind each segment: how much of the motion is rotation, the "
+                        "axis shares, peak speeds, Table I's vote and why the label fits (or does not); "
+                        "with --format json, an 'evidence' list")
     p.add_argument("--out", metavar="DIR", help="write DIR/NAME.json per recording instead of printing")
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="recordings segmented in parallel (default 1)")
     p.add_argument("--force", action="store_true", help="recompute outputs that already exist in --out")
@@ -151,9 +155,14 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
                              topic=args.topic, frames=args.frames)
         result = _WORKER["seg"].predict(motion)
         result.recording = path.name
+        doc = result.to_dict()
+        if getattr(args, "explain", False):
+            from ..explain import explain
+
+            doc["evidence"] = [e.to_dict() for e in explain(motion, result)]
         notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(motion.advice) \
             + list(result.notes)
-        return path, result.to_dict(), None, notes
+        return path, doc, None, notes
     except PicksegError as exc:
         return path, None, str(exc) if exc.path else f"{path}: {exc}", []
     except Exception as exc:  # one file must not end a batch with a traceback
@@ -202,6 +211,10 @@ def run(args: argparse.Namespace) -> int:
 
             seg = Segmentation.from_dict(doc)
             print(f"{path.name}: {seg.to_text()}" if len(paths) > 1 else seg.to_text())
+            if "evidence" in doc:
+                from ..explain import explain_lines
+
+                print("\n".join(explain_lines(doc["evidence"], seg.rate_hz)))
     if out_dir is not None or len(paths) > 1:
         print(f"pickseg: {len(paths)} recording(s): {written if out_dir else len(todo) - len(failures)} segmented, "
               f"{skipped} already done, {len(failures)} failed", file=sys.stderr)

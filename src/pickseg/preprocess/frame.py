@@ -31,8 +31,8 @@ def frame_advice(rec: Recording) -> str | None:
         return None
     return (f"the first pose is {dist:.2f} m from the origin of the fruit frame {{F}} (at "
             f"{', '.join(f'{c:.2f}' for c in first)} m): the poses look logged in the robot's base frame; "
-            "pass --frame initial (the first pose is {F}) or --frame FILE.json ({F}'s pose), or --frame fruit "
-            "if they really are in {F}")
+            "pass {F}'s pose in that frame (--frame px,py,pz,qw,qx,qy,qz or --frame FILE.json), or --frame "
+            "initial if the tool starts aligned with the fruit, or --frame fruit if they really are in {F}")
 
 
 @dataclass(frozen=True)
