@@ -148,6 +148,8 @@ def run(args: argparse.Namespace) -> int:
     if rec.repairs:
         warn(f"{rec_path}: repaired " + "; ".join(rec.repairs))
     motion = recording_to_motion(rec, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+    for advice in motion.advice:
+        warn(f"{rec_path}: {advice}")
     seg, source = _segmentation(args, rec_path, motion)
     try:
         scales = parse_scales(args.scale, seg.labels)

@@ -59,19 +59,30 @@ class Primitive:
         dmp.set_weights(np.ravel(self.weights if weights is None else weights))
         return dmp
 
-    def run(self, y0: np.ndarray, yd0: np.ndarray, scale: float = 1.0,
-            goal: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The primitive's poses (n, 7) from state ``y0``/``yd0``, and the velocity it ends with.
+    def target(self, anchor: np.ndarray, scale: float = 1.0, goal: np.ndarray | None = None) -> np.ndarray:
+        """The goal (7,) when the primitive is meant to start at ``anchor``.
 
-        The demonstration is re-anchored at ``y0``: its goal moves with the start (position
-        shifted, orientation turned by the same rotation), so the primitive does what was
-        demonstrated from wherever the previous one ended. ``scale`` multiplies the
-        displacement (travel and rotation angle, with the forcing term); ``goal`` replaces the
-        goal pose (7,) or only its position (3,; the rotation stays as demonstrated).
+        The demonstration is re-anchored: its goal moves with the start (position shifted,
+        orientation turned by the same rotation), so the primitive does what was demonstrated
+        from wherever it starts. ``scale`` multiplies the displacement (travel and rotation
+        angle); ``goal`` replaces the goal pose (7,) or only its position (3,; the rotation stays
+        as demonstrated).
         """
-        g = anchored_goal(self.start, self.goal, y0, scale)
+        g = anchored_goal(self.start, self.goal, anchor, scale)
         if goal is not None:
             g[: len(goal)] = goal
+        return g
+
+    def run(self, y0: np.ndarray, yd0: np.ndarray, scale: float = 1.0, goal: np.ndarray | None = None,
+            anchor: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The primitive's poses (n, 7) from state ``y0``/``yd0``, and the velocity it ends with.
+
+        ``anchor`` is where the primitive is meant to start (default ``y0``); the goal is placed
+        relative to it (see :meth:`target`), so that a chain's small reproduction errors at the
+        joins do not add up from one primitive to the next. ``scale`` also multiplies the
+        forcing term, which scales the whole path, not just its end.
+        """
+        g = self.target(y0 if anchor is None else anchor, scale, goal)
         dmp = self.make_dmp(self.weights * scale)
         dmp.configure(start_y=np.array(y0, float), start_yd=np.array(yd0, float), goal_y=g)
         dmp.reset()

@@ -81,9 +81,12 @@ class DMPSequence:
         demo = self.demonstration_
         out = np.empty((len(demo), 7))
         y, yd = self.smoothed_.y[0].copy(), self.start_velocity_.copy()
+        anchor = y.copy()  # where the (changed) demonstration has the next primitive start
         out[0] = y
         for i, prim in enumerate(self.primitives_):
-            poses, yd = prim.run(y, yd, scale=scales.get(i, 1.0), goal=goals.get(i))
+            scale, goal = scales.get(i, 1.0), goals.get(i)
+            poses, yd = prim.run(y, yd, scale=scale, goal=goal, anchor=anchor)
+            anchor = prim.target(anchor, scale, goal)
             out[prim.first: prim.last + 1] = poses
             y = poses[-1]
         q = out[:, 3:] / np.linalg.norm(out[:, 3:], axis=1, keepdims=True)
