@@ -184,3 +184,16 @@ def test_per_frame_penalties_give_the_same_answer_on_both_decoder_paths():
     ll = rng.normal(size=(120, 4))
     pen = rng.uniform(0.5, 20, 120)
     assert np.array_equal(_decode_free_ring(ll, 6, pen, np.zeros(4)), _decode_free_shift(ll, 6, pen, np.zeros(4)))
+
+
+def test_a_lab_turned_about_the_vertical_is_read_in_the_learned_frame():
+    from pickseg.segmenters.segment_model import _yawed
+
+    rng = np.random.default_rng(6)
+    model = SegmentModel().fit([task(rng) for _ in range(6)])
+    motion, _ = task(rng)
+    turned = _yawed(motion, 90.0, np.array([0.0, 0.0, 1.0]))
+    assert [lab for lab, _, _ in model.decode(turned)] == ["reach", NONE, "lift", "back"]
+    assert model.frame_yaw_ == -90.0  # turned back by the search
+    model.decode(motion)
+    assert model.frame_yaw_ == 0.0

@@ -46,21 +46,47 @@ def combined_speed(motion: Motion, config: FeatureConfig = FeatureConfig(), angu
     return np.sqrt((av * av + k * aw * aw) / (1.0 + k))
 
 
-def _extrema(s: np.ndarray, prominence: float, maxima: bool) -> np.ndarray:
-    from scipy.signal import find_peaks
+def prominent_peaks(x: np.ndarray, prominence: float) -> np.ndarray:
+    """Indices of the local maxima of ``x`` that stand at least ``prominence`` above the higher
+    of the two valleys separating them from a higher point (or an end) on either side; a
+    plateau counts once, at its middle. (What ``scipy.signal.find_peaks`` calls prominence,
+    without importing scipy.signal, which costs seconds at start-up.)"""
+    x = np.asarray(x, float)
+    n = len(x)
+    if n < 3:
+        return np.zeros(0, dtype=np.int64)
+    change = np.r_[True, x[1:] != x[:-1]]
+    starts = np.flatnonzero(change)  # plateaus: runs of equal values
+    vals = x[starts]
+    ends = np.r_[starts[1:], n] - 1
+    up = np.r_[False, vals[1:] > vals[:-1]]
+    down = np.r_[vals[:-1] > vals[1:], False]
+    out = []
+    for r in np.flatnonzero(up & down):
+        a, b, v = starts[r], ends[r], vals[r]
+        higher_l = np.flatnonzero(x[:a] > v)
+        higher_r = np.flatnonzero(x[b + 1 :] > v)
+        lo = higher_l[-1] if higher_l.size else 0
+        hi = b + 1 + higher_r[0] if higher_r.size else n - 1
+        base = max(x[lo : a + 1].min(), x[b : hi + 1].min())
+        if v - base >= prominence:
+            out.append((a + b) // 2)
+    return np.asarray(out, dtype=np.int64)
 
+
+def _extrema(s: np.ndarray, prominence: float, maxima: bool) -> np.ndarray:
     out = np.zeros(len(s), dtype=bool)
-    if len(s) >= 3:
-        idx, _ = find_peaks(s if maxima else -s, prominence=prominence)
-        out[idx] = True
+    out[prominent_peaks(s if maxima else -np.asarray(s), prominence)] = True
     return out
 
 
-def _window_max(s: np.ndarray, k: int) -> np.ndarray:
-    """Highest value of ``s`` within ±k frames (a sliding maximum)."""
-    from scipy.ndimage import maximum_filter1d
-
-    return maximum_filter1d(s, size=2 * k + 1, mode="nearest") if len(s) else s
+def _window_max(s: np.ndarray, before: int, after: int) -> np.ndarray:
+    """Highest value of ``s`` on frames t−before … t+after (the ends repeated outside)."""
+    s = np.asarray(s, float)
+    if s.size == 0:
+        return s
+    pad = np.concatenate([np.full(before, s[0]), s, np.full(after, s[-1])])
+    return np.lib.stride_tricks.sliding_window_view(pad, before + after + 1).max(axis=1)
 
 
 def direction_turn(motion: Motion, window_s: float = 0.25, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
@@ -102,7 +128,7 @@ def motion_evidence(
         minima=_extrema(s, prominence, maxima=False),
         peaks=_extrema(s, 0.1, maxima=True),
         turn=direction_turn(motion, turn_window_s, config),
-        local_depth=s / (_window_max(s, k) + EPS),
+        local_depth=s / (_window_max(s, k, k) + EPS),
         slope=slope,
     )
 
@@ -115,14 +141,11 @@ def in_stroke(speed: np.ndarray, rate_hz: float, window_s: float = 0.5, rest: fl
     falling tail of a stroke into a rest is still inside it. Continuous, so that the answer
     does not jump with the sampling rate.
     """
-    from scipy.ndimage import maximum_filter1d
-
     s = np.asarray(speed, float)
     if s.size == 0:
         return s
     k = max(1, int(round(window_s * rate_hz)))
-    left = maximum_filter1d(s, size=k + 1, origin=k // 2, mode="nearest")  # max of s[t−k … t]
-    right = maximum_filter1d(s[::-1], size=k + 1, origin=k // 2, mode="nearest")[::-1]  # s[t … t+k]
+    left, right = _window_max(s, k, 0), _window_max(s, 0, k)
     valley = s / (np.minimum(left, right) + EPS)
     return np.clip((valley - 0.5) / 0.4, 0.0, 1.0) * np.clip((s - 0.5 * rest) / rest, 0.0, 1.0)
 

@@ -87,17 +87,33 @@ class _Cumulative:
         self.c = np.vstack([np.zeros((1, cols.shape[1])), np.cumsum(cols, axis=0)])
         self.speed = ev.speed
         self.dt = dt
+        # sparse table of speed maxima: the peak of any span in two look-ups
+        self._max = [np.asarray(ev.speed, float)]
+        while 2 ** len(self._max) <= len(ev.speed):
+            prev, h = self._max[-1], 2 ** (len(self._max) - 1)
+            self._max.append(np.maximum(prev[:-h], prev[h:]))
 
-    def features(self, starts: np.ndarray, end: int) -> np.ndarray:
-        """Span features of frames starts[i] … end−1, one row per start (see SPAN_GROUPS)."""
+    def peak(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Highest speed on frames starts … ends−1 (each span at least one frame)."""
+        n = ends - starts
+        k = np.floor(np.log2(np.maximum(n, 1))).astype(np.int64)
+        out = np.empty(len(starts))
+        for lev in np.unique(k):
+            sel = k == lev
+            tab = self._max[lev]
+            out[sel] = np.maximum(tab[starts[sel]], tab[ends[sel] - 2 ** lev])
+        return out
+
+    def features(self, starts: np.ndarray, ends) -> np.ndarray:
+        """Span features of frames starts[i] … ends[i]−1, one row per span (see SPAN_GROUPS)."""
         starts = np.asarray(starts, dtype=np.int64)
-        n = (end - starts).astype(float)
-        tot = self.c[end][None, :] - self.c[starts]
+        ends = np.broadcast_to(np.asarray(ends, dtype=np.int64), starts.shape)
+        n = (ends - starts).astype(float)
+        tot = self.c[ends] - self.c[starts]
         disp = tot[:, 0:3]
         dist = np.linalg.norm(disp, axis=1)
         rot = tot[:, 3:6]
-        seg_max = np.maximum.accumulate(self.speed[starts.min() : end][::-1])[::-1]
-        peak = seg_max[starts - starts.min()]
+        peak = self.peak(starts, ends)
         act = tot[:, 16:17]
         inner_min = tot[:, 17] - self._is(starts, 17)
         return np.column_stack([
@@ -194,6 +210,9 @@ class SegmentModel:
     spread: least variance of a learned label's span features, as a share of the variance of
         arbitrary spans: what one person's few examples cannot show of how others vary.
     disabled: pieces of motion evidence left out (any of :data:`EVIDENCE`), for ablations.
+    frame_search, frame_margin: turns (degrees about the vertical) under which a recording is
+        also read, and how much better (log-likelihood per second) a turned reading must
+        explain it to be taken.
     """
 
     span_weight: float = 0.5
@@ -208,6 +227,8 @@ class SegmentModel:
     spread: float = 0.02
     disabled: tuple[str, ...] = ()
     angular_weight: float = 0.0
+    frame_search: tuple[float, ...] = (0.0, 45.0, 90.0, 135.0, 180.0, -135.0, -90.0, -45.0)
+    frame_margin: float = 5.0
     pause_levels: tuple[float, ...] = (0.6, 1.0, 1.6)
     seed: int = 0
     config: FeatureConfig = field(default_factory=FeatureConfig)
@@ -238,9 +259,10 @@ class SegmentModel:
                 for a, b in pauses(ev.speed, f * self.pause_level_):
                     ok[a] = ok[min(b + 1, m)] = True
         if "turns" not in self.disabled:
-            from scipy.signal import find_peaks
+            from .motion import prominent_peaks
 
-            ok[find_peaks(ev.turn, height=0.5, distance=3)[0]] = True
+            turns = prominent_peaks(ev.turn, 0.2)
+            ok[turns[ev.turn[turns] >= 0.5]] = True
         if not ok[1:m].any():  # no evidence at all: every frame is a candidate
             ok[:] = True
         return ok
@@ -287,10 +309,9 @@ class SegmentModel:
         bg_span, bg_cut = [], []
         for m, rate, cum, cutf in evidence:
             dmax = max(2, int(round(longest * rate)))
-            for e in range(2, m + 1, 2):
-                st = np.arange(max(0, e - dmax), e - 1, 2)
-                if st.size:
-                    bg_span.append(cum.features(st, e))
+            e, d = np.meshgrid(np.arange(2, m + 1, 2), np.arange(2, dmax + 1, 2), indexing="ij")
+            keep = e - d >= 0
+            bg_span.append(cum.features((e - d)[keep], e[keep]))
             bg_cut.append(cutf)
         split = NONE_MOVING in spans_x
 
@@ -314,11 +335,17 @@ class SegmentModel:
             self.span_models_[lab] = _Gauss.fit(self._augment(np.array(xs), rng), floor)
         cfloor = 0.05 * self.bg_cut_.var + 1e-3
         self.cut_models_ = {t: _Gauss.fit(np.array(x), cfloor) for t, x in cuts_x.items() if len(x) >= 3}
+        # "any span" is the mixture of all: never narrower than one of its parts, or a span unlike
+        # every example would score far above them all for being unlike the background too
+        for bg, parts in ((self.bg_span_, self.span_models_), (self.bg_cut_, self.cut_models_)):
+            if parts:
+                bg.var = np.maximum(bg.var, np.max([g.var for g in parts.values()], axis=0))
         lo = {lab: min(v) for lab, v in durations.items()}
         hi = {lab: max(v) for lab, v in durations.items()}
         self.min_duration_s_ = {lab: 0.75 * lo[lab] for lab in self.labels_}
         self.max_duration_s_ = {lab: min(2.0 * hi[lab] + 0.5, 30.0) for lab in self.labels_}
         self._fit_transitions(seqs)
+        self.vertical_ = np.array([0.0, 0.0, 1.0])
         return self
 
     def _cut_type(self, a: str, b: str) -> str:
@@ -380,7 +407,24 @@ class SegmentModel:
         return out
 
     def decode(self, motion: Motion) -> list[tuple[str, int, int]]:
-        """The most likely segmentation: (label, start, end inclusive) covering every frame."""
+        """The most likely segmentation: (label, start, end inclusive) covering every frame.
+
+        With ``frame_search``, the recording is also read turned about the vertical by each of
+        those angles (another lab, a person facing elsewhere) and the reading that the model
+        explains best wins, by at least ``frame_margin`` per second over the frame as recorded.
+        """
+        segs, best = self._viterbi(motion)
+        self.frame_yaw_ = 0.0
+        margin = self.frame_margin * len(motion) / motion.rate_hz
+        for deg in self.frame_search:
+            if deg == 0:
+                continue
+            cand, score = self._viterbi(_yawed(motion, deg, self.vertical_))
+            if score > best + margin:
+                segs, best, self.frame_yaw_ = cand, score, float(deg)
+        return segs
+
+    def _viterbi(self, motion: Motion) -> tuple[list[tuple[str, int, int]], float]:
         m = len(motion)
         cum, cutf, ev = self._evidence(motion)
         allowed = self.candidates(ev)
@@ -427,14 +471,12 @@ class SegmentModel:
         back_i = np.full((m + 1, S), -1, dtype=np.int64)
         enter_from = np.full((m + 1, S), -1, dtype=np.int64)
         bg = self.bg_span_
+        emit = _Emissions(cum, [_sub(g, span_cols) for g in models], _sub(bg, span_cols), span_cols,
+                          self.span_weight, dmin, dmax, D, m)
         for t in range(1, m + 1):
             st = np.arange(max(0, t - D), t)
-            x = cum.features(st, t)[:, span_cols]
-            ref = _sub(bg, span_cols).logpdf(x)
-            E = np.stack([_sub(g, span_cols).logpdf(x) - ref for g in models], axis=1) * self.span_weight
             d = t - st
-            ok = (d[:, None] >= dmin[None, :]) & (d[:, None] <= dmax[None, :])
-            E = np.where(ok, E, NEG)[:, lab_of_state]  # (len(st), S)
+            E = emit.at(t)[:, lab_of_state]  # (len(st), S)
             tot = G[st] + E
             k = np.argmax(tot, axis=0)
             F[t] = tot[k, np.arange(S)]
@@ -456,7 +498,7 @@ class SegmentModel:
                 j = int(enter_from[a, j])
             t = a
         out.reverse()
-        return _merge(out)
+        return _merge(out), float(final.max())
 
     def confidence(self, motion: Motion, segs: Sequence[tuple[str, int, int]]) -> list[float]:
         """Per segment, the share of its span evidence that the chosen label holds (a softmax of
@@ -503,17 +545,21 @@ class SegmentModel:
             "bg_span": self.bg_span_.to_dict(), "bg_cut": self.bg_cut_.to_dict(),
             "span_models": {k: g.to_dict() for k, g in self.span_models_.items()},
             "cut_models": {k: g.to_dict() for k, g in self.cut_models_.items()},
-            "pause_level": self.pause_level_, "min_duration_s": self.min_duration_s_, "max_duration_s": self.max_duration_s_,
+            "vertical": self.vertical_.tolist(), "pause_level": self.pause_level_, "min_duration_s": self.min_duration_s_, "max_duration_s": self.max_duration_s_,
             "log_T": self.log_T_.tolist(), "log_P": self.log_P_.tolist(),
             "params": {"span_weight": self.span_weight, "cut_weight": self.cut_weight,
                        "transition_weight": self.transition_weight, "pause_speed": self.pause_speed,
-                       "disabled": list(self.disabled)},
+                       "disabled": list(self.disabled), "angular_weight": self.angular_weight,
+                       "pause_levels": list(self.pause_levels), "frame_search": list(self.frame_search),
+                       "frame_margin": self.frame_margin},
         }
 
     @classmethod
     def from_dict(cls, d: dict) -> "SegmentModel":
         p = dict(d["params"])
-        p["disabled"] = tuple(p.get("disabled", ()))
+        for key in ("disabled", "pause_levels", "frame_search"):
+            if key in p:
+                p[key] = tuple(p[key])
         self = cls(**p)
         self.labels_ = tuple(d["labels"])
         self.pause_labels_ = tuple(d["pause_labels"])
@@ -524,6 +570,7 @@ class SegmentModel:
         self.span_models_ = {k: _Gauss.from_dict(g) for k, g in d["span_models"].items()}
         self.cut_models_ = {k: _Gauss.from_dict(g) for k, g in d["cut_models"].items()}
         self.pause_level_ = float(d["pause_level"])
+        self.vertical_ = np.asarray(d["vertical"], float)
         self.min_duration_s_ = {k: float(v) for k, v in d["min_duration_s"].items()}
         self.max_duration_s_ = {k: float(v) for k, v in d["max_duration_s"].items()}
         self.log_T_ = np.asarray(d["log_T"], float)
@@ -531,6 +578,50 @@ class SegmentModel:
         if set(self.span_models_) != set(self.labels_) or self.log_T_.shape != (len(self.moves_) + 1, len(self.moves_) + 1):
             raise ValueError("inconsistent segment model")
         return self
+
+
+class _Emissions:
+    """Span scores of every label for all spans ending at t (lengths 1 … D), computed for a
+    block of ends at once (vectorised) and handed out one end at a time."""
+
+    BLOCK = 128
+
+    def __init__(self, cum, models, bg, cols, weight, dmin, dmax, D, m) -> None:
+        self.cum, self.models, self.bg, self.cols, self.weight = cum, models, bg, cols, weight
+        self.dmin, self.dmax, self.D, self.m = dmin, dmax, D, m
+        self.lo = self.hi = 1
+        self.block = None
+
+    def at(self, t: int) -> np.ndarray:
+        if not self.lo <= t < self.hi:
+            self._fill(t)
+        row = self.block[t - self.lo]
+        return row[self.D - min(self.D, t):]  # starts max(0, t−D) … t−1
+
+    def _fill(self, t0: int) -> None:
+        t1 = min(self.m + 1, t0 + self.BLOCK)
+        ends = np.repeat(np.arange(t0, t1), self.D)
+        d = np.tile(np.arange(self.D, 0, -1), t1 - t0)  # starts from t−D up to t−1
+        starts = ends - d
+        valid = starts >= 0
+        out = np.full((len(ends), len(self.models)), NEG)
+        x = self.cum.features(starts[valid], ends[valid])[:, self.cols]
+        ref = self.bg.logpdf(x)
+        ll = np.stack([g.logpdf(x) - ref for g in self.models], axis=1) * self.weight
+        dv = d[valid][:, None]
+        out[valid] = np.where((dv >= self.dmin[None, :]) & (dv <= self.dmax[None, :]), ll, NEG)
+        self.block = out.reshape(t1 - t0, self.D, len(self.models))
+        self.lo, self.hi = t0, t1
+
+
+def _yawed(motion: Motion, deg: float, axis: np.ndarray) -> Motion:
+    """``motion`` with its velocities turned by ``deg`` about ``axis`` (a unit vector)."""
+    from dataclasses import replace as _replace
+
+    from ..preprocess.quaternion import from_axis_angle, to_matrix
+
+    R = to_matrix(from_axis_angle(np.asarray(axis, float)[None], np.deg2rad([deg])))[0]
+    return _replace(motion, v=np.asarray(motion.v) @ R.T, w=np.asarray(motion.w) @ R.T)
 
 
 def _sub(g: _Gauss, cols: np.ndarray) -> _Gauss:
