@@ -148,7 +148,7 @@ def test_tf_messages_with_frames(tmp_path, storage):
     assert np.allclose(rec.p, p) and np.allclose(np.abs(np.sum(rec.q * q, axis=1)), 1.0)
     with pytest.raises(PicksegError, match="swap them"):
         load_recording(bag, frames="tool0,base_link")
-    with pytest.raises(PicksegError, match="frame pairs seen: base_link,tool0"):
+    with pytest.raises(PicksegError, match="transforms seen: base_link→tool0"):
         load_recording(bag, frames="world,flange")
     with pytest.raises(PicksegError, match="PARENT,CHILD"):
         load_recording(bag, frames="base_link")
@@ -332,3 +332,52 @@ def test_a_humble_sqlite_bag_without_message_definitions(tmp_path):
     con.close()
     rec = load_recording(bag)
     assert np.allclose(rec.p, p)
+
+
+def test_a_tf_chain_is_composed_with_tf_static(tmp_path):
+    """world →(static) base_link → link1 → tool0, beside a camera frame: tool0 in world."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from pickseg.preprocess.quaternion import qmul, to_matrix
+
+    t, p, q = _pose(n=500)
+    store = get_typestore(Stores.LATEST)
+    T = store.types
+    static = np.r_[0.5, -0.2, 0.1, from_axis_angle(np.array([0.0, 0.0, 1.0]), 0.6)]  # world → base_link
+    tool = np.array([0.0, 0.0, 0.12, 1.0, 0.0, 0.0, 0.0])  # link1 → tool0: a fixed offset sent on /tf
+
+    def tr(ns, parent, child, pose):
+        stamp = T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+        return T["geometry_msgs/msg/TransformStamped"](
+            header=T["std_msgs/msg/Header"](stamp=stamp, frame_id=parent), child_frame_id=child,
+            transform=T["geometry_msgs/msg/Transform"](
+                translation=T["geometry_msgs/msg/Vector3"](x=pose[0], y=pose[1], z=pose[2]),
+                rotation=T["geometry_msgs/msg/Quaternion"](w=pose[3], x=pose[4], y=pose[5], z=pose[6])))
+
+    tfm = "tf2_msgs/msg/TFMessage"
+    with Writer(tmp_path / "chain", version=Writer.VERSION_LATEST) as w:
+        c_static = w.add_connection("/tf_static", tfm, typestore=store)
+        c_tf = w.add_connection("/tf", tfm, typestore=store)
+        t0 = 10**18
+        w.write(c_static, t0, store.serialize_cdr(T[tfm](transforms=[tr(t0, "world", "base_link", static)]), tfm))
+        for i, ti in enumerate(t):
+            ns = t0 + int(round(ti * 1e9))
+            moving = [tr(ns, "base_link", "link1", np.r_[p[i], q[i]]), tr(ns, "link1", "tool0", tool),
+                      tr(ns, "base_link", "camera", np.r_[0.0, 0.3, 0.5, 1.0, 0.0, 0.0, 0.0])]
+            w.write(c_tf, ns, store.serialize_cdr(T[tfm](transforms=moving), tfm))
+    rec = load_recording(tmp_path / "chain", frames="world,tool0")
+    R0 = to_matrix(static[3:])
+    want_p = static[:3] + (R0 @ (p + np.einsum("nij,j->ni", to_matrix(q), tool[:3])).T).T
+    want_q = qmul(np.broadcast_to(static[3:], q.shape), q)
+    assert len(rec) == len(t)
+    assert np.allclose(rec.p, want_p, atol=1e-9)
+    assert np.allclose(np.abs(np.sum(rec.q * want_q, axis=1)), 1.0, atol=1e-9)
+    direct = load_recording(tmp_path / "chain", frames="base_link,link1")
+    assert np.allclose(direct.p, p)
+    with pytest.raises(PicksegError, match="never changes"):
+        load_recording(tmp_path / "chain", frames="world,base_link")
+    with pytest.raises(PicksegError, match="swap them"):
+        load_recording(tmp_path / "chain", frames="tool0,world")
+    with pytest.raises(PicksegError, match="no transform from camera to tool0"):
+        load_recording(tmp_path / "chain", frames="camera,tool0")

@@ -155,22 +155,29 @@ class _PoseBuffer:
         self.n = 0
 
     def add(self, stamp, rec_ns: int, position, orientation) -> None:
+        self.add_pose(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec), rec_ns,
+                      (position.x, position.y, position.z, orientation.w, orientation.x, orientation.y, orientation.z))
+
+    def add_pose(self, ns: int, rec_ns: int, pose) -> None:
+        """One sample: header stamp (ns), record time (ns), ``px py pz qw qx qy qz``."""
         if self.n == len(self.ns):
             self.ns = np.resize(self.ns, 2 * self.n)
             self.rec_ns = np.resize(self.rec_ns, 2 * self.n)
             self.x = np.resize(self.x, (2 * self.n, 7))
-        i = self.n
-        self.ns[i] = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-        self.rec_ns[i] = rec_ns
-        self.x[i] = (position.x, position.y, position.z, orientation.w, orientation.x, orientation.y, orientation.z)
+        self.ns[self.n], self.rec_ns[self.n], self.x[self.n] = ns, rec_ns, pose
         self.n += 1
 
 
 def _read_poses(path: Path, reader, name: str, info, pair):
     if info.msgcount == 0:
         raise PicksegError(path, f"topic {name} has no messages")
-    conns = [c for c in reader.connections if c.topic == name]
     buf = _PoseBuffer(info.msgcount)
+    if info.msgtype == TF_MESSAGE:  # a tf tree: compose the chain from PARENT to CHILD
+        from .tf_tree import read_tf
+
+        read_tf(path, reader, name, pair, buf)
+        return buf.ns[: buf.n], buf.rec_ns[: buf.n], buf.x[: buf.n], []
+    conns = [c for c in reader.connections if c.topic == name]
     frames_seen: set[str] = set()
     pairs_seen: set[tuple[str, str]] = set()
     for conn, rec_ns, raw in reader.messages(connections=conns):
@@ -180,15 +187,14 @@ def _read_poses(path: Path, reader, name: str, info, pair):
                 frames_seen.add(_frame_id(msg.header.frame_id))
             buf.add(msg.header.stamp, rec_ns, msg.pose.position, msg.pose.orientation)
             continue
-        for tr in (msg.transforms if conn.msgtype == TF_MESSAGE else (msg,)):
-            key = (_frame_id(tr.header.frame_id), _frame_id(tr.child_frame_id))
-            if pair is not None and key != pair:
-                if len(pairs_seen) < 50:
-                    pairs_seen.add(key)
-                continue
-            if pair is None and len(frames_seen) < 2:
-                frames_seen.add("→".join(key))
-            buf.add(tr.header.stamp, rec_ns, tr.transform.translation, tr.transform.rotation)
+        key = (_frame_id(msg.header.frame_id), _frame_id(msg.child_frame_id))  # a TransformStamped
+        if pair is not None and key != pair:
+            if len(pairs_seen) < 50:
+                pairs_seen.add(key)
+            continue
+        if pair is None and len(frames_seen) < 2:
+            frames_seen.add("→".join(key))
+        buf.add(msg.header.stamp, rec_ns, msg.transform.translation, msg.transform.rotation)
     if buf.n == 0:
         if pair is not None:
             seen = ", ".join(f"{a},{b}" for a, b in sorted(pairs_seen)[:_MAX_LISTED]) or "none"
