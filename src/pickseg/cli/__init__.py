@@ -11,6 +11,7 @@ import importlib
 import sys
 
 from ..errors import PicksegError
+from .common import add_output_args
 
 # (module, help) in the order --help lists them
 COMMANDS = [
@@ -53,12 +54,23 @@ def build_parser() -> argparse.ArgumentParser:
         mod = importlib.import_module(f".{name}", __name__)
         p = mod.add_parser(sub, name, help_text)
         p.set_defaults(_run=mod.run)
+        for leaf in _leaves(p):
+            add_output_args(leaf)
     return parser
 
 
+def _leaves(p: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """``p``, or the parsers of its actions (``feedback add``, ``llm log``…) when it has some."""
+    subs = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+    return [q for a in subs for q in a.choices.values()] or [p]
+
+
 def main(argv: list[str] | None = None) -> int:
+    from . import common
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    common.QUIET = bool(getattr(args, "quiet", False))
     if not getattr(args, "command", None):
         parser.print_help()
         return 2

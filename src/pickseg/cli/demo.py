@@ -28,7 +28,7 @@ def add_parser(sub, name, help_text):
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Make the synthetic dataset, segment it with the default method and\n"
                                    "with 'rules', evaluate both and print the Table II-style summary.")
-    p.add_argument("--out", metavar="DIR", default="pickseg-demo",
+    p.add_argument("-o", "--out", metavar="DIR", default="pickseg-demo",
                    help="folder for the dataset and the evaluation (default ./pickseg-demo)")
     p.add_argument("--seed", type=int, default=0, help="synthetic dataset seed (default 0)")
     p.add_argument("--tier", default="realistic",
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     dataset = make_dataset(out / "dataset", seed=args.seed, tier=args.tier)
     names = list(dict.fromkeys([DEFAULT_METHOD, "rules"]))
     result = evaluate_dataset(dataset, [MethodSpec(n) for n in names], out / "eval", jobs=args.jobs,
-                              force=args.force, progress=not args.no_progress, plots=not args.no_plots)
+                              force=args.force, progress=not (args.no_progress or args.quiet), plots=not args.no_plots)
     print(f"synthetic dataset (seed {args.seed}, tier {args.tier}): {dataset}")
     print_result(result)
     return report_failures(result)

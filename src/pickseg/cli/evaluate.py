@@ -10,13 +10,13 @@ from .common import add_input_args, warn
 EPILOG = """\
 scores (per method):
   segments         Table II: a true segment is recognised when the predicted segment
-                   overlapping it most carries its label; totals as N / M (P%%)
+                   overlapping it most carries its label; totals as N / M (P%)
   exact sequences  recordings whose whole label sequence is right
   boundary error   seconds from each true transition to the nearest predicted one (median, p90)
   frame acc., edit, F1@{10,25,50}
                    the action-segmentation standards, computed as in MS-TCN's eval.py
 
-writes (under --out, default DATASET/eval):
+writes (under -o/--out DIR, default DATASET/eval):
   metrics.json     per method: summary and per-recording details (marks, errors, prediction)
   report.md        Table II-style table with one mark per method, totals, summary, confusion
   boxplot.png      boundary error per method (the paper's Fig. 3)
@@ -91,7 +91,7 @@ def add_parser(sub, name, help_text):
                                    "report.md and plots. Learned methods are fitted on DATASET/train.")
     p.add_argument("dataset", metavar="DATASET", help="dataset folder: train/ and test/, or recordings")
     add_method_args(p)
-    p.add_argument("--out", metavar="DIR", default=None, help="output folder (default DATASET/eval)")
+    p.add_argument("-o", "--out", metavar="DIR", default=None, help="output folder (default DATASET/eval)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="recordings segmented in parallel processes (default 1; the LLM uses "
                         "its own --llm-concurrency instead)")
@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
     specs = specs_from_args(args, [DEFAULT_METHOD])
     result = evaluate_dataset(
         args.dataset, specs, out_dir=args.out, jobs=args.jobs, force=args.force,
-        progress=not args.no_progress, plots=not args.no_plots, validation=args.validation,
+        progress=not (args.no_progress or args.quiet), plots=not args.no_plots, validation=args.validation,
         input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
     print_result(result)
     return report_failures(result)

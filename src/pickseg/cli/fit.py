@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import sys
+from pathlib import Path
 
-from .common import add_input_args
+from .common import add_input_args, info
 
 EPILOG = """\
 examples:
-  pickseg fit my_dataset/ -o model.json          # train/ and test/ recordings with sidecars
+  pickseg fit my_dataset/ -o model.json          # its train/ recordings with their sidecars
   pickseg fit my_dataset/ -o model.json --use-feedback
   pickseg segment new.mat --model model.json
 
@@ -23,7 +23,11 @@ def add_parser(sub, name, help_text):
         "model. Five demonstrations per primitive are enough; labelled complex sequences and stored "
         "corrections help further."), epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("examples", metavar="EXAMPLES", help="folder or dataset of labelled recordings")
-    p.add_argument("-o", "--output", required=True, metavar="MODEL.json", help="where to write the model")
+    p.add_argument("-o", "--out", "--output", dest="output", required=True, metavar="MODEL.json",
+                   help="where to write the model")
+    p.add_argument("--include-test", action="store_true",
+                   help="a dataset's test/ too (by default only train/ is learned from, so that "
+                        "'pickseg evaluate' on the same dataset scores recordings the model never saw)")
     p.add_argument("--use-feedback", nargs="?", const="", default=None, metavar="STORE",
                    help="also learn from the corrections in a feedback store (default store when no path)")
     p.add_argument("--seed", type=int, default=0, help="augmentation seed (default 0)")
@@ -40,9 +44,22 @@ def run(args: argparse.Namespace) -> int:
         from ..feedback.store import default_store_path
 
         feedback = feedback or str(default_store_path())
-    examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame, input=args.input)
+    source, used = _sources(Path(args.examples), args.include_test)
+    examples = load_examples(source, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame, input=args.input)
     seg = ExamplesSegmenter(seed=args.seed, feedback_path=feedback).fit(examples)
     seg.save(args.output)
-    print(f"pickseg: fitted on {seg.n_examples_} recording(s), {seg.n_frames_} frames; wrote {args.output}",
-          file=sys.stderr)
+    info(f"fitted on {seg.n_examples_} recording(s) of {used}, {seg.n_frames_} frames; wrote {args.output}")
     return 0
+
+
+def _sources(root: Path, include_test: bool):
+    """What ``fit`` learns from: a dataset's train/ (and test/ when asked), else the folder or file."""
+    from ..io import find_recordings
+
+    train, test = root / "train", root / "test"
+    if root.is_dir() and train.is_dir():
+        if include_test and test.is_dir():
+            return find_recordings(train) + find_recordings(test), f"{train} and {test}"
+        note = f" ({test} left out for evaluation; --include-test adds it)" if test.is_dir() else ""
+        return train, f"{train}{note}"
+    return root, str(root)

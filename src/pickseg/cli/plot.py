@@ -29,7 +29,7 @@ def add_parser(sub, name, help_text):
                        description="Plot the six normalised velocity channels of a recording (linear and\n"
                                    "angular panels) with true and predicted segments as labelled bands.")
     p.add_argument("recording", metavar="RECORDING", help="pose recording (.mat/.csv/.npz) or velocity table")
-    p.add_argument("-o", "--output", metavar="OUT.png", default=None,
+    p.add_argument("-o", "--out", "--output", dest="output", metavar="OUT.png", default=None,
                    help="image to write (.png, .svg or .pdf; default NAME.png in the current folder)")
     p.add_argument("--labels", metavar="FILE", default=None,
                    help="ground-truth labels file (default: the recording's NAME.labels.json)")

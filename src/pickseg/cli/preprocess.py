@@ -37,7 +37,7 @@ def add_parser(sub, name: str, help_text: str) -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("recording", metavar="RECORDING",
                    help="pose recording (.mat v5 with t and x, .csv, .npz) or a velocity table")
-    p.add_argument("-o", "--output", metavar="OUT.csv", default=None,
+    p.add_argument("-o", "--out", "--output", dest="output", metavar="OUT.csv", default=None,
                    help="where to write the table (atomically); '-' or omitted: standard output")
     add_input_args(p)
     return p

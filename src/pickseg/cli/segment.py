@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from .common import add_input_args, warn
+from .common import BatchNotes, add_input_args, info, warn
 
 EPILOG = """\
 examples:
@@ -52,7 +52,9 @@ def add_parser(sub, name, help_text):
                    help="show the evidence behind each segment: how much of the motion is rotation, the "
                         "axis shares, peak speeds, Table I's vote and why the label fits (or does not); "
                         "with --format json, an 'evidence' list")
-    p.add_argument("--out", metavar="DIR", help="write DIR/NAME.json per recording instead of printing")
+    p.add_argument("-o", "--out", metavar="DIR", help="write DIR/NAME.json per recording instead of printing")
+    p.add_argument("-r", "--recursive", action="store_true",
+                   help="a folder means every recording in it and in all its subfolders")
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="recordings segmented in parallel (default 1)")
     p.add_argument("--force", action="store_true", help="recompute outputs that already exist in --out")
     p.add_argument("--seed", type=int, default=0, help="seed of the learned methods' augmentation (default 0)")
@@ -109,19 +111,53 @@ def build_segmenter(args: argparse.Namespace):
     return seg.fit(examples)
 
 
-def _expand(paths: list[str]) -> list[Path]:
-    """Files as given; a folder means its recordings (a dataset's ``test/`` when it has one)."""
+def _expand(paths: list[str], recursive: bool = False) -> list[Path]:
+    """Files as given; a folder means its recordings (a dataset's ``test/`` when it has one), or
+    with ``recursive`` every recording under it. A folder with none directly in it but some in
+    its subfolders is refused with the hint to pass -r (rather than "no recordings")."""
+    from ..errors import PicksegError
     from ..io import find_recordings
-
-    out: list[Path] = []
+    from ..io.dataset import is_recording_path, natural_key
     from ..io.rosbag import is_bag
 
+    out: list[Path] = []
     for p in map(Path, paths):
-        if p.is_dir() and not is_bag(p):  # a ROS 2 bag folder is one recording
-            out += find_recordings(p / "test") if (p / "test").is_dir() else find_recordings(p)
-        else:
+        if not p.is_dir() or is_bag(p):  # a ROS 2 bag folder is one recording
             out.append(p)
+            continue
+        if recursive:
+            found = [q for q in _walk(p) if is_recording_path(q)]
+            out += sorted(found, key=lambda q: [natural_key(Path(part)) for part in q.relative_to(p).parts])
+            continue
+        found = find_recordings(p / "test") if (p / "test").is_dir() else find_recordings(p)
+        if not found:
+            deeper = sum(1 for q in _walk(p) if is_recording_path(q))
+            if deeper:
+                raise PicksegError(p, f"no recordings directly in it, {deeper} in its subfolders: "
+                                      "pass -r to segment those")
+        out += found
     return out
+
+
+def _walk(root: Path):
+    """Every path under ``root`` (hidden folders and bag folders' insides skipped), no symlink loops."""
+    import os
+
+    from ..io.rosbag import is_bag
+
+    for dirpath, dirnames, filenames in os.walk(root):
+        here = Path(dirpath)
+        keep = []
+        for d in sorted(dirnames):
+            if d.startswith("."):
+                continue
+            if is_bag(here / d):
+                yield here / d  # one recording: do not descend into it
+            else:
+                keep.append(d)
+        dirnames[:] = keep
+        for f in filenames:
+            yield here / f
 
 
 def _check_unique_outputs(paths: list[Path]) -> None:
@@ -173,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
     from ..errors import PicksegError
     from ..io import atomic_write_text
 
-    paths = _expand(args.recordings)
+    paths = _expand(args.recordings, getattr(args, "recursive", False))
     if not paths:
         raise PicksegError(args.recordings[0], "no recordings found")
     if args.jobs < 1:
@@ -183,8 +219,8 @@ def run(args: argparse.Namespace) -> int:
         _check_unique_outputs(paths)
         if out_dir.exists() and not out_dir.is_dir():
             raise PicksegError(out_dir, "--out must be a directory")
-        out_dir.mkdir(parents=True, exist_ok=True)
-        _remove_stale_temporaries(out_dir)
+        if out_dir.is_dir():  # a new folder is made with the first answer: none when all fail
+            _remove_stale_temporaries(out_dir)
     todo, skipped = [], 0
     for p in paths:
         if out_dir is not None and not args.force and (out_dir / f"{p.stem}.json").exists():
@@ -192,6 +228,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             todo.append(p)
     segmenter = build_segmenter(args) if todo else None
+    batch_notes = BatchNotes(len(paths) > 1)
     failures: list[str] = []
     written = 0
     for path, doc, error, notes in _map(segmenter, args, todo):
@@ -199,9 +236,10 @@ def run(args: argparse.Namespace) -> int:
             failures.append(error)
             print(f"pickseg: error: {error}", file=sys.stderr)
             continue
-        for note in notes:
+        for note in batch_notes.keep(path, notes):
             warn(f"{path}: {note}")
         if out_dir is not None:
+            _make_dir(out_dir)
             atomic_write_text(out_dir / f"{path.stem}.json", json.dumps(doc, indent=1) + "\n")
             written += 1
         elif args.format == "json":
@@ -215,10 +253,21 @@ def run(args: argparse.Namespace) -> int:
                 from ..explain import explain_lines
 
                 print("\n".join(explain_lines(doc["evidence"], seg.rate_hz)))
+    for line in batch_notes.summary():
+        warn(line)
     if out_dir is not None or len(paths) > 1:
-        print(f"pickseg: {len(paths)} recording(s): {written if out_dir else len(todo) - len(failures)} segmented, "
-              f"{skipped} already done, {len(failures)} failed", file=sys.stderr)
+        info(f"{len(paths)} recording(s): {written if out_dir else len(todo) - len(failures)} segmented, "
+             f"{skipped} already done, {len(failures)} failed")
     return 2 if failures else 0
+
+
+def _make_dir(out_dir: Path) -> None:
+    from ..errors import PicksegError
+
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PicksegError(out_dir, f"cannot create the --out folder ({exc.strerror or exc})") from None
 
 
 def _remove_stale_temporaries(out_dir: Path, older_than_s: float = 60.0) -> None:
@@ -240,8 +289,10 @@ def _map(segmenter, args, paths: list[Path]):
         return
     from tqdm import tqdm
 
+    from .common import show_progress
+
     bar = tqdm(total=len(paths), unit="rec", desc="segment", file=sys.stderr,
-               disable=len(paths) < 2 or not sys.stderr.isatty())
+               disable=not show_progress(args, len(paths)))
     threads = int(getattr(segmenter, "concurrency", 1) or 1)  # an LLM waits on its server, not the CPU
     if threads > 1 and len(paths) > 1:  # --jobs does not apply: requests overlap in threads
         from concurrent.futures import ThreadPoolExecutor
