@@ -197,3 +197,19 @@ def test_a_lab_turned_about_the_vertical_is_read_in_the_learned_frame():
     assert model.frame_yaw_ == -90.0  # turned back by the search
     model.decode(motion)
     assert model.frame_yaw_ == 0.0
+
+
+def test_untaught_none_is_what_no_label_explains():
+    """Single-primitive examples with no gap: a movement like none of them becomes none."""
+    rng = np.random.default_rng(7)
+    recs = [make_motion([(lab, d, rng.uniform(0.9, 1.1), 0.3)], rng, 0.002)
+            for lab, d in (("reach", [1, 0, 0]), ("lift", [0, 0, 1])) for _ in range(5)]
+    model = SegmentModel().fit(recs)
+    assert NONE in model.labels_
+    motion, _ = make_motion([("reach", [1, 0, 0], 1.0, 0.3), ("x", [0, 1, 0], 1.0, 0.3),
+                             ("lift", [0, 0, 1], 1.0, 0.3)], rng, 0.002)
+    assert [lab for lab, _, _ in model.decode(motion)] == ["reach", NONE, "lift"]
+    again, _ = make_motion([("reach", [1, 0, 0], 1.0, 0.3), ("lift", [0, 0, 1], 1.0, 0.3)], rng, 0.002)
+    assert [lab for lab, _, _ in model.decode(again)] == ["reach", "lift"]
+    strict = SegmentModel(none_threshold=None).fit(recs)
+    assert NONE not in strict.labels_

@@ -210,6 +210,9 @@ class SegmentModel:
     spread: least variance of a learned label's span features, as a share of the variance of
         arbitrary spans: what one person's few examples cannot show of how others vary.
     disabled: pieces of motion evidence left out (any of :data:`EVIDENCE`), for ablations.
+    none_threshold, none_rate: when the examples show no gap, a span is ``none`` where no label
+        explains it better than an arbitrary span by ``none_threshold`` (log-likelihood), and
+        ``none_rate`` is how often one follows a unit (None: never answer none untaught).
     frame_search, frame_margin: turns (degrees about the vertical) under which a recording is
         also read, and how much better (log-likelihood per second) a turned reading must
         explain it to be taken.
@@ -229,6 +232,8 @@ class SegmentModel:
     angular_weight: float = 0.0
     frame_search: tuple[float, ...] = (0.0, 45.0, 90.0, 135.0, 180.0, -135.0, -90.0, -45.0)
     frame_margin: float = 5.0
+    none_threshold: float | None = 8.0
+    none_rate: float = 0.05
     pause_levels: tuple[float, ...] = (0.6, 1.0, 1.6)
     seed: int = 0
     config: FeatureConfig = field(default_factory=FeatureConfig)
@@ -323,7 +328,11 @@ class SegmentModel:
         for a, b, x in cuts:
             cuts_x[self._cut_type(name(a), name(b))].append(x)
         self.pause_level_ = float(np.clip(np.median(levels), 0.02, 0.3)) if levels else 0.08
-        self.labels_ = tuple(sorted(spans_x))
+        untaught = NONE not in spans_x and self.none_threshold is not None
+        if untaught:  # no gap in the examples: none is what no label explains
+            self._pause.add(NONE)
+            durations[NONE] = [0.4, max(max(v) for v in durations.values())]
+        self.labels_ = tuple(sorted(set(spans_x) | ({NONE} if untaught else set())))
         self.pause_labels_ = tuple(sorted(self._pause))
         bg = np.vstack(bg_span)
         bgc = np.vstack(bg_cut)
@@ -333,6 +342,7 @@ class SegmentModel:
         self.span_models_ = {}
         for lab, xs in spans_x.items():
             self.span_models_[lab] = _Gauss.fit(self._augment(np.array(xs), rng), floor)
+        self.span_bias_ = {lab: 0.0 for lab in self.labels_}
         cfloor = 0.05 * self.bg_cut_.var + 1e-3
         self.cut_models_ = {t: _Gauss.fit(np.array(x), cfloor) for t, x in cuts_x.items() if len(x) >= 3}
         # "any span" is the mixture of all: never narrower than one of its parts, or a span unlike
@@ -344,7 +354,17 @@ class SegmentModel:
         hi = {lab: max(v) for lab, v in durations.items()}
         self.min_duration_s_ = {lab: 0.75 * lo[lab] for lab in self.labels_}
         self.max_duration_s_ = {lab: min(2.0 * hi[lab] + 0.5, 30.0) for lab in self.labels_}
+        if untaught:
+            self.span_models_[NONE] = _Gauss(self.bg_span_.mean.copy(), self.bg_span_.var.copy())
+            self.span_bias_[NONE] = -float(self.none_threshold)
         self._fit_transitions(seqs)
+        if untaught:  # a rare answer: after any unit, as often as the smoothing allows at most
+            col = self.pause_labels_.index(NONE)
+            P = np.exp(self.log_P_)
+            P[:, col] = 0.0
+            P *= (1 - self.none_rate) / P.sum(1, keepdims=True)
+            P[:, col] = self.none_rate
+            self.log_P_ = np.log(P)
         self.vertical_ = np.array([0.0, 0.0, 1.0])
         return self
 
@@ -471,8 +491,9 @@ class SegmentModel:
         back_i = np.full((m + 1, S), -1, dtype=np.int64)
         enter_from = np.full((m + 1, S), -1, dtype=np.int64)
         bg = self.bg_span_
+        bias = np.array([self.span_bias_.get(lab, 0.0) for lab in self.labels_])
         emit = _Emissions(cum, [_sub(g, span_cols) for g in models], _sub(bg, span_cols), span_cols,
-                          self.span_weight, dmin, dmax, D, m)
+                          self.span_weight, dmin, dmax, D, m, bias)
         for t in range(1, m + 1):
             st = np.arange(max(0, t - D), t)
             d = t - st
@@ -508,7 +529,8 @@ class SegmentModel:
         out = []
         for lab, a, b in segs:
             x = cum.features(np.array([a]), b + 1)[:, cols]
-            ll = np.array([_sub(self.span_models_[k], cols).logpdf(x)[0] for k in self.labels_]) * self.span_weight
+            ll = np.array([_sub(self.span_models_[k], cols).logpdf(x)[0] * self.span_weight
+                           + self.span_bias_.get(k, 0.0) for k in self.labels_])
             p = np.exp(ll - ll.max())
             p /= p.sum()
             names = [NONE if k == NONE_MOVING else k for k in self.labels_]
@@ -545,13 +567,14 @@ class SegmentModel:
             "bg_span": self.bg_span_.to_dict(), "bg_cut": self.bg_cut_.to_dict(),
             "span_models": {k: g.to_dict() for k, g in self.span_models_.items()},
             "cut_models": {k: g.to_dict() for k, g in self.cut_models_.items()},
-            "vertical": self.vertical_.tolist(), "pause_level": self.pause_level_, "min_duration_s": self.min_duration_s_, "max_duration_s": self.max_duration_s_,
+            "vertical": self.vertical_.tolist(), "span_bias": self.span_bias_, "pause_level": self.pause_level_, "min_duration_s": self.min_duration_s_, "max_duration_s": self.max_duration_s_,
             "log_T": self.log_T_.tolist(), "log_P": self.log_P_.tolist(),
             "params": {"span_weight": self.span_weight, "cut_weight": self.cut_weight,
                        "transition_weight": self.transition_weight, "pause_speed": self.pause_speed,
                        "disabled": list(self.disabled), "angular_weight": self.angular_weight,
                        "pause_levels": list(self.pause_levels), "frame_search": list(self.frame_search),
-                       "frame_margin": self.frame_margin},
+                       "frame_margin": self.frame_margin, "none_threshold": self.none_threshold,
+                       "none_rate": self.none_rate},
         }
 
     @classmethod
@@ -571,6 +594,7 @@ class SegmentModel:
         self.cut_models_ = {k: _Gauss.from_dict(g) for k, g in d["cut_models"].items()}
         self.pause_level_ = float(d["pause_level"])
         self.vertical_ = np.asarray(d["vertical"], float)
+        self.span_bias_ = {k: float(v) for k, v in d.get("span_bias", {}).items()}
         self.min_duration_s_ = {k: float(v) for k, v in d["min_duration_s"].items()}
         self.max_duration_s_ = {k: float(v) for k, v in d["max_duration_s"].items()}
         self.log_T_ = np.asarray(d["log_T"], float)
@@ -586,8 +610,9 @@ class _Emissions:
 
     BLOCK = 128
 
-    def __init__(self, cum, models, bg, cols, weight, dmin, dmax, D, m) -> None:
+    def __init__(self, cum, models, bg, cols, weight, dmin, dmax, D, m, bias) -> None:
         self.cum, self.models, self.bg, self.cols, self.weight = cum, models, bg, cols, weight
+        self.bias = bias
         self.dmin, self.dmax, self.D, self.m = dmin, dmax, D, m
         self.lo = self.hi = 1
         self.block = None
@@ -607,7 +632,7 @@ class _Emissions:
         out = np.full((len(ends), len(self.models)), NEG)
         x = self.cum.features(starts[valid], ends[valid])[:, self.cols]
         ref = self.bg.logpdf(x)
-        ll = np.stack([g.logpdf(x) - ref for g in self.models], axis=1) * self.weight
+        ll = np.stack([g.logpdf(x) - ref for g in self.models], axis=1) * self.weight + self.bias
         dv = d[valid][:, None]
         out[valid] = np.where((dv >= self.dmin[None, :]) & (dv <= self.dmax[None, :]), ll, NEG)
         self.block = out.reshape(t1 - t0, self.D, len(self.models))
