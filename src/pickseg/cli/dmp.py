@@ -50,7 +50,7 @@ def add_parser(sub, name, help_text):
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("recording", metavar="RECORDING",
                    help="pose recording (.mat, .csv, .npz, UR RTDE log, ROS bag or bag folder)")
-    p.add_argument("--out", metavar="DIR", required=True, help="folder for the DMPs, reproduction and plot")
+    p.add_argument("-o", "--out", metavar="DIR", required=True, help="folder for the DMPs, reproduction and plot")
     src = p.add_argument_group("segmentation")
     src.add_argument("--segments", metavar="FILE.json", default=None,
                      help="a segmentation written by 'pickseg segment --format json'")
