@@ -42,3 +42,11 @@ def test_ring_decoder_is_faster_on_a_long_recording():
     shift_s = time.perf_counter() - t0
     np.testing.assert_array_equal(a, b)
     assert ring_s < shift_s
+
+
+def test_ring_and_shift_agree_with_a_penalty_per_frame():
+    rng = np.random.default_rng(9)
+    ll = np.round(rng.normal(size=(300, 5)), 2)
+    pen = np.where(rng.random(300) < 0.3, 40.0, 4.0)  # switching inside a stroke costs more
+    np.testing.assert_array_equal(_decode_free_ring(ll, 6, pen, np.zeros(5)),
+                                  _decode_free_shift(ll, 6, pen, np.zeros(5)))

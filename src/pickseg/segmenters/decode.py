@@ -86,37 +86,39 @@ def _decode_free_ring(loglik: np.ndarray, d: int, penalty: np.ndarray, prior: np
     into the last state or is overwritten by the segment that starts at t.
     """
     m, k = loglik.shape
-    penalty = np.broadcast_to(np.asarray(penalty, float), (m,))
-    ring = np.full((k, d - 1), NEG)
-    ring[:, 0] = loglik[0] + prior
-    last = np.full(k, NEG)  # the chain's last (repeating) state
-    enter_from = np.zeros((m, k), dtype=np.int64)
+    pens = np.broadcast_to(np.asarray(penalty, float), (m,)).tolist()
+    chain = np.full((k, d), NEG)  # columns 0..d-2: the ring; column d-1: the last (repeating) state
+    chain[:, 0] = loglik[0] + prior
+    last = chain[:, d - 1]
+    slots = [chain[:, j] for j in range(d - 1)]
+    rows = loglik[:, :, None]
+    priors = prior.tolist()
+    bests = np.zeros(m, dtype=np.int64)
+    seconds = np.zeros(m, dtype=np.int64)
     stayed = np.zeros((m, k), dtype=bool)
     neg_inf = -np.inf
     for t in range(1, m):
-        switch_penalty = penalty[t]
-        slot = t % (d - 1)
-        adv = ring[:, slot]
+        switch_penalty = pens[t]
+        adv = slots[t % (d - 1)]
         best = int(last.argmax())
-        top = last[best]
+        top = float(last[best])
         last[best] = neg_inf
         second = int(last.argmax())
         last[best] = top
+        bests[t] = best
+        seconds[t] = second
         np.greater_equal(last, adv, out=stayed[t])
-        row = enter_from[t]
-        row.fill(best)
-        row[best] = second
-        enter_best = (last[second] - switch_penalty) + prior[best]
+        enter_best = (float(last[second]) - switch_penalty) + priors[best]
         np.maximum(last, adv, out=last)
         np.add(top - switch_penalty, prior, out=adv)  # adv is the slot's view: the new state 0
         adv[best] = enter_best
-        lt = loglik[t]
-        ring += lt[:, None]
-        last += lt
+        chain += rows[t]  # every state, the ring and the last, gains the frame's evidence
+    enter_from = np.repeat(bests[:, None], k, axis=1)
+    enter_from[np.arange(m), bests] = seconds
     score = np.empty((k, d))
     score[:, d - 1] = last
     for j in range(d - 1):
-        score[:, j] = ring[:, (m - 1 - j) % (d - 1)]
+        score[:, j] = chain[:, (m - 1 - j) % (d - 1)]
     return _backtrack(score, enter_from, stayed, d, np.arange(k), free=True)
 
 
