@@ -291,7 +291,13 @@ def test_read_labels_none_without_sidecar(tmp_path):
     ("{not json", "not valid JSON"),
     ('{"segs": []}', "expected"),
     ('{"segments": []}', "empty"),
-    ('{"segments": [{"label": "grab", "start_s": 0, "end_s": 1}]}', "unknown label 'grab'"),
+    ('{"segments": [{"label": "grab it", "start_s": 0, "end_s": 1}]}', "'grab it' may hold only letters"),
+    ('{"segments": [{"label": "", "start_s": 0, "end_s": 1}]}', "label is empty"),
+    ('{"segments": [{"label": "None", "start_s": 0, "end_s": 1}]}', "spelled 'none'"),
+    ('{"segments": [{"label": "pull", "start_s": 0, "end_s": 2}, {"label": "tilt", "start_s": 1.9, "end_s": 3}]}',
+     "segment 1 .tilt. starts at 1.9 s, before segment 0 .pull. ends at 2.0 s: segments must not overlap"),
+    ('{"segments": [{"label": "pull", "start_s": 0, "end_s": 2}, {"label": "tilt", "start_s": 2, "end_s": 5.1}]}',
+     r"segment 1 .tilt. ends at 5.1 s, past the end of the recording .4.95 s."),
     ('{"segments": [{"label": "pull", "start_s": NaN, "end_s": 1}]}', "finite number"),
     ('{"segments": [{"label": "pull", "start_s": "0", "end_s": 1}]}', "finite number"),
     ('{"segments": [{"label": "pull", "start_s": 2, "end_s": 1}]}', "before start_s"),
@@ -414,13 +420,13 @@ def test_velocity_rate_from_t_is_rounded_and_a_different_given_rate_is_reported(
 
 
 def test_segmentation_from_times_drops_spans_that_start_past_the_end():
-    spans = [("pull", 0.0, 0.5), ("tilt", 1.0, 2.0), ("slide", 1.5, 3.0), ("twist", 4.0, 5.0)]
+    spans = [("pull", 0.0, 1.0), ("tilt", 1.0, 1.5), ("slide", 1.5, 4.0), ("twist", 4.0, 5.0)]
     seg = Segmentation.from_times(spans, n_samples=20, rate_hz=20.0)  # the recording ends at 0.95 s
     assert [(s.label, s.start, s.end) for s in seg.segments] == [("pull", 0, 19)]
     seg = Segmentation.from_times(spans, n_samples=21, rate_hz=20.0)  # tilt starts on the last sample
     assert [(s.label, s.start, s.end) for s in seg.segments] == [("pull", 0, 19), ("tilt", 20, 20)]
     # starts that collapse onto each other near the end keep one sample each, or are dropped
-    spans = [("pull", 0.0, 0.5), ("tilt", 0.9, 0.95), ("slide", 0.92, 0.95), ("twist", 0.94, 1.0)]
+    spans = [("pull", 0.0, 0.9), ("tilt", 0.9, 0.92), ("slide", 0.92, 0.94), ("twist", 0.94, 1.0)]
     seg = Segmentation.from_times(spans, n_samples=19, rate_hz=20.0)
     assert [(s.label, s.start, s.end) for s in seg.segments] == [("pull", 0, 17), ("tilt", 18, 18)]
 

@@ -7,15 +7,56 @@ A :class:`Recording` is what a logger wrote (poses at their real time stamps), a
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterable, Sequence
 
 import numpy as np
 
 LABELS: tuple[str, ...] = ("pull", "slide", "swing", "tilt", "twist")
-"""The five primitive actions of the paper, in a fixed order (class indices)."""
+"""The five primitive actions of the paper, in a fixed order (class indices): the built-in
+vocabulary. A user's own primitives may carry any other names (see :func:`check_label`)."""
 
 LABEL_INDEX = {name: i for i, name in enumerate(LABELS)}
+
+NONE = "none"
+"""The reserved label of a span that is none of the primitives (a pause, a grasp, a gap in a
+labels file). It is never a primitive of a vocabulary, and any segmentation may carry it."""
+
+MAX_LABEL_LEN = 64
+_LABEL_RE = re.compile(r"[^\W_][\w.\-]*")
+
+
+def check_label(name: object) -> str:
+    """``name`` if it can be a label, else ValueError saying why.
+
+    A label is 1 to 64 characters: letters (any script), digits, ``_``, ``-`` and ``.``, starting
+    with a letter or digit, so it reads the same in JSON, the text form, a markdown table and a
+    command line. ``none`` is reserved (see :data:`NONE`); other spellings of it are refused
+    rather than silently becoming a primitive called "None".
+    """
+    if not isinstance(name, str):
+        raise ValueError(f"label must be a string, got {name!r}")
+    if not name:
+        raise ValueError("label is empty")
+    if len(name) > MAX_LABEL_LEN:
+        raise ValueError(f"label {name[:20]!r}… is {len(name)} characters long (at most {MAX_LABEL_LEN})")
+    if not _LABEL_RE.fullmatch(name):
+        raise ValueError(f"label {name!r} may hold only letters, digits, '_', '-' and '.', "
+                         "and must start with a letter or digit")
+    if name != NONE and name.lower() == NONE:
+        raise ValueError(f"label {name!r}: the label of no primitive is spelled {NONE!r}")
+    return name
+
+
+def vocabulary_of(labels: Iterable[str]) -> tuple[str, ...]:
+    """The primitives named in ``labels`` as a vocabulary: sorted, without ``none``.
+
+    Sorted so that the class indices do not depend on the order examples were read in; Table
+    I's five sort into :data:`LABELS` order, so the built-in vocabulary keeps its indices.
+    """
+    return tuple(sorted({check_label(x) for x in labels} - {NONE}))
 
 CHANNELS: tuple[str, ...] = ("p_1", "p_2", "p_3", "w_1", "w_2", "w_3")
 """Column names of the velocity table (docs/formats.md, Inputs)."""
@@ -80,7 +121,10 @@ class Motion:
 
 @dataclass(frozen=True)
 class Segment:
-    """One primitive: inclusive sample indices at the processed rate."""
+    """One primitive (or ``none``): inclusive sample indices at the processed rate.
+
+    ``label`` is any name :func:`check_label` accepts: Table I's five or a user's own.
+    """
 
     label: str
     start: int
@@ -88,8 +132,7 @@ class Segment:
     confidence: float | None = None
 
     def __post_init__(self) -> None:
-        if self.label not in LABEL_INDEX:
-            raise ValueError(f"unknown label {self.label!r} (expected one of {', '.join(LABELS)})")
+        check_label(self.label)
         if self.end < self.start:
             raise ValueError(f"segment {self.label} ends ({self.end}) before it starts ({self.start})")
 
@@ -121,11 +164,20 @@ class Segmentation:
         """Times of the internal boundaries: the start of every segment but the first."""
         return [s.start / self.rate_hz for s in self.segments[1:]]
 
-    def frame_labels(self) -> np.ndarray:
-        """Class index per sample (see :data:`LABELS`)."""
+    def frame_labels(self, vocabulary: Sequence[str] = LABELS) -> np.ndarray:
+        """Class index per sample: the label's position in ``vocabulary``, -1 for ``none``.
+
+        ``none`` takes its position when the vocabulary lists it. A label the vocabulary does
+        not hold is a ValueError (a class index must mean the same thing on both sides).
+        """
+        index = {name: i for i, name in enumerate(vocabulary)}
+        index.setdefault(NONE, -1)
+        missing = sorted({s.label for s in self.segments} - index.keys())
+        if missing:
+            raise ValueError(f"label(s) {', '.join(missing)} not in the vocabulary ({', '.join(vocabulary)})")
         out = np.empty(self.n_samples, dtype=np.int64)
         for s in self.segments:
-            out[s.start : s.end + 1] = LABEL_INDEX[s.label]
+            out[s.start : s.end + 1] = index[s.label]
         return out
 
     def to_text(self) -> str:
@@ -166,17 +218,22 @@ class Segmentation:
     @classmethod
     def from_labels(
         cls, labels: np.ndarray, rate_hz: float, method: str = "", recording: str = "",
-        confidence: np.ndarray | None = None,
+        confidence: np.ndarray | None = None, vocabulary: Sequence[str] = LABELS,
     ) -> "Segmentation":
-        """Run-length encode a per-sample class-index array (same label runs merge)."""
+        """Run-length encode a per-sample class-index array (same label runs merge).
+
+        Index ``i`` names ``vocabulary[i]``; -1 is ``none`` (the inverse of :meth:`frame_labels`).
+        """
         labels = np.asarray(labels)
+        names = tuple(vocabulary)
         change = np.flatnonzero(np.diff(labels)) + 1
         starts = np.r_[0, change]
         ends = np.r_[change - 1, len(labels) - 1]
         segs = []
         for a, b in zip(starts, ends):
             conf = None if confidence is None else float(np.mean(confidence[a : b + 1]))
-            segs.append(Segment(LABELS[int(labels[a])], int(a), int(b), conf))
+            c = int(labels[a])
+            segs.append(Segment(NONE if c == -1 else names[c], int(a), int(b), conf))
         return cls(segs, len(labels), rate_hz, method, recording)
 
     @classmethod
@@ -184,27 +241,41 @@ class Segmentation:
         cls, spans: list[tuple[str, float, float]], n_samples: int, rate_hz: float,
         method: str = "truth", recording: str = "",
     ) -> "Segmentation":
-        """Build from (label, start_s, end_s) spans, e.g. a labels sidecar (docs/formats.md, Labels and sidecars).
+        """Build from time-ordered (label, start_s, end_s) spans, e.g. a labels sidecar.
 
-        Boundaries are rounded to the nearest sample; the first segment starts at 0 and the
-        last ends at the final sample whatever the sidecar says, so the result always covers.
+        A span covers the samples from ``round(start_s·rate)`` up to, not including,
+        ``round(end_s·rate)``. A stretch no span covers (a gap between two spans, or before the
+        first or after the last) becomes a ``none`` segment when it holds at least two samples;
+        a one-sample gap is rounding, and belongs to the span before it (or, at the very start,
+        the first one). Spans that start at or past the end are dropped, and a span that rounds
+        to no sample keeps one, so the result always tiles the motion. Overlapping spans are the
+        caller's to refuse (see :func:`pickseg.io.read_labels`); here a later start wins.
         """
         if not spans:
             raise ValueError("no segments")
         if n_samples <= 0:
             raise ValueError("a segmentation needs at least one sample")
-        starts = [0]
-        for _, s0, _ in spans[1:]:
-            starts.append(int(round(s0 * rate_hz)))
-        # segments that start at or past the end cannot hold a sample: drop them first
-        kept = [(label, a) for (label, _, _), a in zip(spans, starts) if a <= n_samples - 1]
-        # then make starts strictly increasing (a zero-length span after rounding keeps one
-        # sample), dropping any pushed past the end, and let the last run to the final sample
+        marks: list[tuple[str, int]] = []  # (label, first sample), in time order
+        covered_to = 0  # first sample after the previous span (exclusive end)
+        for label, s0, s1 in spans:
+            a, e = int(round(s0 * rate_hz)), int(round(s1 * rate_hz))
+            if a - covered_to >= 2:
+                marks.append((NONE, covered_to))
+            elif not marks:
+                a = 0
+            marks.append((label, a))
+            covered_to = max(e, a)
+        if n_samples - covered_to >= 2:
+            marks.append((NONE, covered_to))
+        # make starts strictly increasing (a zero-length span after rounding keeps one sample),
+        # drop those at or past the end, and let the last run to the final sample
         fixed_starts: list[tuple[str, int]] = []
-        for label, a in kept:
+        for label, a in marks:
             a = max(a, fixed_starts[-1][1] + 1) if fixed_starts else 0
             if a > n_samples - 1:
                 break
+            if fixed_starts and label == NONE == fixed_starts[-1][0]:
+                continue  # a gap next to a span labelled none: one none segment
             fixed_starts.append((label, a))
         fixed = []
         for i, (label, a) in enumerate(fixed_starts):

@@ -1,4 +1,10 @@
-"""Ground-truth sidecars ``NAME.labels.json`` (docs/formats.md, Labels and sidecars): read, validate, write."""
+"""Ground-truth sidecars ``NAME.labels.json``: read, validate, write.
+
+Labels may be any names (:func:`pickseg.types.check_label`): Table I's five or a user's own.
+Segments are in time order and do not overlap; a gap between them is none of the labels and
+becomes a ``none`` segment of the ground truth (:meth:`Segmentation.from_times`). See
+docs/formats.md, "Labels and sidecars".
+"""
 
 from __future__ import annotations
 
@@ -7,10 +13,12 @@ import math
 from pathlib import Path
 
 from ..errors import PicksegError
-from ..types import LABELS, Segmentation
+from ..types import Segmentation, check_label
 from .atomic import atomic_write_text
 
 SUFFIX = ".labels.json"
+OVERLAP_TOLERANCE_S = 1e-6
+"""Segments may touch (one ends where the next starts) but not overlap beyond float noise."""
 
 
 def labels_path(rec_path: str | Path) -> Path:
@@ -48,14 +56,28 @@ def read_label_spans(path: str | Path) -> list[tuple[str, float, float]] | None:
         if spans[i][1] < spans[i - 1][1]:
             raise PicksegError(side, f"segment {i} starts at {spans[i][1]} s, before segment {i - 1} "
                                      f"({spans[i - 1][1]} s): segments must be sorted by time")
+        if spans[i][1] < spans[i - 1][2] - OVERLAP_TOLERANCE_S:
+            raise PicksegError(side, f"segment {i} ({spans[i][0]}) starts at {spans[i][1]} s, before segment "
+                                     f"{i - 1} ({spans[i - 1][0]}) ends at {spans[i - 1][2]} s: "
+                                     "segments must not overlap")
     return spans
 
 
 def read_labels(path: str | Path, n_samples: int, rate_hz: float) -> Segmentation | None:
-    """The sidecar of ``path`` as a Segmentation at ``rate_hz`` over ``n_samples``, or None."""
+    """The sidecar of ``path`` as a Segmentation at ``rate_hz`` over ``n_samples``, or None.
+
+    Gaps become ``none`` segments. A segment that ends past the recording is refused (the labels
+    belong to a longer recording, or another one); the tolerance is one and a half sample
+    periods after the last processed sample, since the true end lies up to one period after it.
+    """
     spans = read_label_spans(path)
     if spans is None:
         return None
+    last_s = (n_samples - 1) / rate_hz
+    for i, (label, _, end) in enumerate(spans):
+        if end > last_s + 1.5 / rate_hz:
+            raise PicksegError(labels_path(path), f"segment {i} ({label}) ends at {end} s, past the end of the "
+                                                  f"recording ({last_s:.6g} s)")
     rec = Path(path)
     name = rec.name[: -len(SUFFIX)] if rec.name.endswith(SUFFIX) else rec.name
     try:
@@ -82,9 +104,10 @@ def write_labels(path: str | Path, segmentation: Segmentation) -> Path:
 def _span(side: Path, i: int, seg: object) -> tuple[str, float, float]:
     if not isinstance(seg, dict):
         raise PicksegError(side, f"segment {i} is not an object with label, start_s, end_s")
-    label = seg.get("label")
-    if label not in LABELS:
-        raise PicksegError(side, f"segment {i}: unknown label {label!r} (expected one of {', '.join(LABELS)})")
+    try:
+        label = check_label(seg.get("label"))
+    except ValueError as exc:
+        raise PicksegError(side, f"segment {i}: {exc}") from None
     vals = []
     for key in ("start_s", "end_s"):
         v = seg.get(key)

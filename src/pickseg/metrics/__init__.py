@@ -4,6 +4,11 @@
 sequence, and the MS-TCN standards); :func:`summarize` pools a method's recordings the way each
 metric is conventionally pooled (segment and frame counts summed, edit averaged per recording,
 F1 from summed tp/fp/fn, boundary errors pooled before taking median and p90).
+
+Labels may be any vocabulary. A true ``none`` segment (a gap in the labels file) is no
+primitive, so the Table II counts (``n_segments``, ``n_correct``) score the named segments only;
+the gaps get their own count (``n_none``, ``n_none_correct``: did the method call them none?) and
+appear in the confusion matrix, whose labels are those of truth and prediction together.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ..types import LABEL_INDEX, LABELS, Segmentation
+from ..types import LABELS, NONE, Segmentation, vocabulary_of
 from .boundaries import boundary_errors
 from .segments import matched_labels, segment_marks
 from .standard import F1_THRESHOLDS, edit_score, f1_counts, f1_from_counts, frame_accuracy
@@ -40,14 +45,18 @@ def score(truth: Segmentation, pred: Segmentation) -> dict:
     """All per-recording metrics as a JSON-ready dict."""
     matched = matched_labels(truth, pred)
     marks = segment_marks(truth, pred)
-    yt, yp = truth.frame_labels(), pred.frame_labels()
+    named = [lab != NONE for lab in truth.labels]
+    vocabulary = vocabulary_of(truth.labels + pred.labels)
+    yt, yp = truth.frame_labels(vocabulary), pred.frame_labels(vocabulary)
     counts = {_k(k): list(f1_counts(yt, yp, k)) for k in F1_THRESHOLDS}
     return {
         "truth_labels": truth.labels,
         "matched": matched,
         "marks": marks,
-        "n_segments": len(marks),
-        "n_correct": int(sum(marks)),
+        "n_segments": int(sum(named)),
+        "n_correct": int(sum(m for m, n in zip(marks, named) if n)),
+        "n_none": len(marks) - int(sum(named)),
+        "n_none_correct": int(sum(m for m, n in zip(marks, named) if not n)),
         "boundary_errors_s": [round(float(e), 6) for e in boundary_errors(truth, pred)],
         "truth_sequence": run_labels(truth),
         "predicted_sequence": run_labels(pred),
@@ -78,10 +87,12 @@ def summarize(scores: Iterable[dict]) -> dict:
     for k in (_k(t) for t in F1_THRESHOLDS):
         tp, fp, fn = (sum(s["f1_counts"][k][i] for s in scores) for i in range(3))
         f1[k] = f1_from_counts(tp, fp, fn)
-    confusion = np.zeros((len(LABELS), len(LABELS)), dtype=int)
+    labels = confusion_labels(lab for s in scores for lab in (*s["truth_labels"], *s["matched"]))
+    index = {lab: i for i, lab in enumerate(labels)}
+    confusion = np.zeros((len(labels), len(labels)), dtype=int)
     for s in scores:
         for t, m in zip(s["truth_labels"], s["matched"]):
-            confusion[LABEL_INDEX[t], LABEL_INDEX[m]] += 1
+            confusion[index[t], index[m]] += 1
     return {
         "recordings": len(scores),
         "segments": n_seg,
@@ -99,8 +110,19 @@ def summarize(scores: Iterable[dict]) -> dict:
         "frame_accuracy": _pct(frames_ok, frames),
         "edit": float(np.mean([s["edit"] for s in scores])) if scores else None,
         "f1": f1,
-        "confusion": {"labels": list(LABELS), "matrix": confusion.tolist()},
+        "confusion": {"labels": labels, "matrix": confusion.tolist()},
+        "none_segments": sum(s.get("n_none", 0) for s in scores),
+        "none_correct": sum(s.get("n_none_correct", 0) for s in scores),
     }
+
+
+def confusion_labels(labels: Iterable[str]) -> list[str]:
+    """Rows and columns of a confusion matrix: Table I's five whenever the labels are among them
+    (so tables of the paper's data always line up), else the vocabulary seen; ``none`` last."""
+    seen = set(labels)
+    names = vocabulary_of(seen)
+    out = list(LABELS) if set(names) <= set(LABELS) else list(names)
+    return out + [NONE] if NONE in seen else out
 
 
 def fraction_text(num: int, den: int) -> str:

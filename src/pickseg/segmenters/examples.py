@@ -6,6 +6,10 @@ rules' posterior, which carries the physics the examples may not cover. The trai
 augmented with small rotations of the frame (a fruit frame is never known to better than 10–15°)
 and with speed changes (the same primitive done faster or slower), then the same duration-aware
 decoder as the rules turns the posterior into segments. Models save to JSON: nothing executable.
+
+The examples may carry any labels: the primitives they name are the model's ``vocabulary_``
+(Table I's five whenever they are among those). Table I's posterior is fused in only for that
+built-in vocabulary; a user's own primitives are recognised from what the examples show.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import PicksegError
-from ..types import LABELS, Motion
+from ..types import LABELS, Motion, check_label, vocabulary_of
 from .base import Example
 from .features import FeatureConfig, frame_features
 from .frames import FrameSegmenter
@@ -117,14 +121,18 @@ class ExamplesSegmenter(FrameSegmenter):
             if load_builtin(self):
                 return self
             examples = default_examples()
+        vocabulary = vocabulary_of(lab for ex in examples for lab in ex.truth.labels)
+        if not vocabulary:
+            raise PicksegError(None, "the examples name no primitive (every segment is none)")
+        self.vocabulary_ = LABELS if set(vocabulary) <= set(LABELS) else vocabulary
         rng = np.random.default_rng(self.seed)
         xs, ys = [], []
         for ex in examples:
-            x, y = self._frames(ex.motion, ex.truth.frame_labels(), rng)
+            x, y = self._frames(ex.motion, ex.truth.frame_labels(self.vocabulary_), rng)
             xs.append(x)
             ys.append(y)
         X, y = np.vstack(xs), np.concatenate(ys)
-        k, dim = len(LABELS), X.shape[1]
+        k, dim = len(self.vocabulary_), X.shape[1]
         means = np.zeros((k, dim))
         covs = np.tile(np.eye(dim), (k, 1, 1))
         present = np.zeros(k, dtype=bool)
@@ -150,7 +158,7 @@ class ExamplesSegmenter(FrameSegmenter):
         self._check_fitted()
         f = frame_features(motion, self._config())
         X = f.matrix()
-        k = len(LABELS)
+        k = len(self.vocabulary_)
         logp = np.full((len(X), k), -1e9)
         for c in range(k):
             if not self.present_[c]:
@@ -166,8 +174,11 @@ class ExamplesSegmenter(FrameSegmenter):
 
     def posterior(self, motion: Motion):
         f = frame_features(motion, self._config())
-        pr = rules_posterior(f, self.rot_threshold)
         pl = self.learned_posterior(motion)
+        if self.vocabulary_ != LABELS:  # Table I knows nothing of the user's own primitives
+            p = pl + 1e-4
+            return p / p.sum(1, keepdims=True), f
+        pr = rules_posterior(f, self.rot_threshold)
         a = self.learned_weight
         logp = a * np.log(pl + 1e-4) + (1 - a) * np.log(pr)
         logp -= logp.max(1, keepdims=True)
@@ -185,7 +196,7 @@ class ExamplesSegmenter(FrameSegmenter):
         params["speed_range"] = list(self.speed_range)
         doc = {
             "format": MODEL_FORMAT,
-            "labels": list(LABELS),
+            "labels": list(self.vocabulary_),
             "params": params,
             "means": self.means_.tolist(),
             "covs": self.covs_.tolist(),
@@ -214,9 +225,17 @@ class ExamplesSegmenter(FrameSegmenter):
             seg.present_ = np.asarray(doc["present"], bool)
             seg.n_examples_ = int(doc.get("n_examples", 0))
             seg.n_frames_ = int(doc.get("n_frames", 0))
+            labels = doc.get("labels")
+            if not isinstance(labels, list) or not labels:
+                raise ValueError("no labels list")
+            vocabulary = tuple(check_label(x) for x in labels)
+            if vocabulary != vocabulary_of(vocabulary):
+                raise ValueError("labels must be distinct, sorted, and not none")
+            seg.vocabulary_ = vocabulary
         except (KeyError, TypeError, ValueError) as exc:
             raise PicksegError(path, f"model file is damaged ({exc})") from None
-        k = len(LABELS)
-        if seg.means_.shape[0] != k or seg.covs_.shape[:2] != (k, seg.means_.shape[1]) or doc.get("labels") != list(LABELS):
-            raise PicksegError(path, "model file has the wrong shape for the five primitives")
+        k = len(vocabulary)
+        dim = seg.means_.shape[1] if seg.means_.ndim == 2 else -1
+        if (seg.means_.shape[0] != k or seg.covs_.shape != (k, dim, dim) or seg.present_.shape != (k,)):
+            raise PicksegError(path, f"model file has the wrong shape for its {k} primitives")
         return seg

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..types import LABELS, Motion, Segment, Segmentation
+from ..types import LABELS, NONE, Motion, Segment, Segmentation
 from .base import Segmenter
 from .decode import decode_free
 from .features import FeatureConfig, Frames
@@ -34,7 +34,12 @@ class FrameSegmenter(Segmenter):
     stroke_weight: how much dearer a change of primitive is inside a stroke (at the speed peak)
         than between two (at a speed minimum or in a rest): a real hand's axis shares drift
         within one stroke, and that drift is no new primitive.
+
+    ``vocabulary_`` names the posterior's columns (class index -> label; index -1 is ``none``):
+    Table I's five unless a subclass learned other primitives in ``fit``.
     """
+
+    vocabulary_: tuple[str, ...] = LABELS
 
     def __init__(
         self,
@@ -57,7 +62,7 @@ class FrameSegmenter(Segmenter):
         self.stroke_weight = stroke_weight
 
     def posterior(self, motion: Motion) -> tuple[np.ndarray, Frames]:  # pragma: no cover - abstract
-        """P(primitive | frame), (M, 5) in LABELS order, and the frame features."""
+        """P(primitive | frame), (M, K) in ``vocabulary_`` order, and the frame features."""
         raise NotImplementedError
 
     def loglik(self, motion: Motion, post: np.ndarray, f: Frames) -> np.ndarray:
@@ -83,12 +88,18 @@ class FrameSegmenter(Segmenter):
         post, f = self.posterior(motion)
         min_len = self.min_len(motion)
         labels = decode_free(self.loglik(motion, post, f), min_len, self.switch_penalties(motion))
-        labels = refine_onsets(motion, labels, min_len, self.onset_threshold)
-        labels = absorb_tails(motion, labels)
-        segs = split_repeats(motion, labels, min_len, min_gap_s=self.split_gap_s)
+        if self.vocabulary_ == LABELS:  # onsets and repeats are read from Table I's channels
+            labels = refine_onsets(motion, labels, min_len, self.onset_threshold)
+            labels = absorb_tails(motion, labels)
+            segs = split_repeats(motion, labels, min_len, min_gap_s=self.split_gap_s)
+        else:
+            from .decode import runs
+
+            segs = runs(labels)
         conf = segment_confidence(post, segs, f.activity)
+        names = self.vocabulary_
         result = Segmentation(
-            [Segment(LABELS[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
+            [Segment(NONE if c < 0 else names[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
             n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name, recording=motion.name,
         )
         cfg = FeatureConfig(lever_m=self.lever_m)

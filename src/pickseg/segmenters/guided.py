@@ -4,7 +4,8 @@ The sentence fixes *what* happens and in which order; the data only has to say *
 per-frame evidence of the examples method is aligned to that order by dynamic programming
 (:func:`.decode.decode_sequence`). The free decoding is computed too: when it explains the data
 far better than the instructed order, the sentence is probably wrong for this recording, and the
-result says so and carries both answers.
+result says so and carries both answers. The primitives are those the examples taught (the
+evidence's ``vocabulary_``): Table I's five by default, or a user's own, named in the sentence.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import PicksegError
-from ..types import LABEL_INDEX, LABELS, Motion, Segment, Segmentation
+from ..types import LABELS, Motion, Segment, Segmentation
 from .base import Example, Segmenter
 from .decode import decode_free, decode_sequence, runs
 from .examples import ExamplesSegmenter
@@ -67,21 +68,30 @@ class GuidedSegmenter(Segmenter):
         self.sequence_ = self._resolve_sequence()
         return self
 
+    def _check_known(self, wanted: Sequence[str]) -> None:
+        vocabulary = self.base_.vocabulary_
+        bad = [s for s in wanted if s not in vocabulary]
+        if bad:
+            raise PicksegError(None, f"unknown primitive(s) {', '.join(bad)} (the examples teach "
+                                     f"{', '.join(vocabulary)})")
+        if not wanted:
+            raise PicksegError(None, "empty sequence of primitives")
+
     def _resolve_sequence(self) -> list[str]:
+        vocabulary = self.base_.vocabulary_
         if self.sequence:
-            bad = [s for s in self.sequence if s not in LABEL_INDEX]
-            if bad:
-                raise PicksegError(None, f"unknown primitive(s) {', '.join(bad)} (choose from {', '.join(LABELS)})")
+            self._check_known(self.sequence)
             return list(self.sequence)
         if not self.instruction:
-            raise PicksegError(None, "the guided method needs --instruction TEXT (e.g. 'twist it and then pull it')")
+            example = "twist it and then pull it" if vocabulary == LABELS else f"{vocabulary[0]} then {vocabulary[-1]}"
+            raise PicksegError(None, f"the guided method needs --instruction TEXT (e.g. '{example}')")
         if self.llm:
             from .llm.instruction import sequence_from_llm
 
-            seq = sequence_from_llm(self.instruction, self.llm, base_url=self.base_url)
+            seq = sequence_from_llm(self.instruction, self.llm, base_url=self.base_url, vocabulary=vocabulary)
             if seq:
                 return seq
-        return parse_instruction(self.instruction)
+        return parse_instruction(self.instruction, vocabulary)
 
     def predict(self, motion: Motion, sequence: Sequence[str] | None = None) -> Segmentation:
         """Align ``motion`` to the instructed primitives (or to ``sequence``, for this call only)."""
@@ -89,24 +99,25 @@ class GuidedSegmenter(Segmenter):
             self.fit()
         base = self.base_
         wanted = list(sequence) if sequence is not None else self.sequence_
-        bad = [s for s in wanted if s not in LABEL_INDEX]
-        if bad or not wanted:
-            raise PicksegError(None, f"unknown primitive(s) {', '.join(bad)} (choose from {', '.join(LABELS)})"
-                               if bad else "empty sequence of primitives")
+        self._check_known(wanted)
+        names = base.vocabulary_
         post, f = base.posterior(motion)
         weight = f.activity
         loglik = base.loglik(motion, post, f)
         min_len = base.min_len(motion)
-        seq = [LABEL_INDEX[s] for s in wanted]
+        seq = [names.index(s) for s in wanted]
         if len(motion) < len(seq):
             raise PicksegError(motion.path, f"{len(motion)} samples cannot hold the {len(seq)} instructed primitives")
         positions, _ = decode_sequence(loglik, seq, min_len)
-        refined = refine_onsets(motion, positions, min_len, base.onset_threshold, classes=seq)
-        segs = _resplit_repeats(motion, [(seq[i], a, b) for i, a, b in runs(refined)], min_len)
+        if names == LABELS:  # onsets and the rest between repeats are read from Table I's channels
+            refined = refine_onsets(motion, positions, min_len, base.onset_threshold, classes=seq)
+            segs = _resplit_repeats(motion, [(seq[i], a, b) for i, a, b in runs(refined)], min_len)
+        else:
+            segs = [(seq[i], a, b) for i, a, b in runs(positions)]
         states = np.asarray(seq)[positions]
         conf = segment_confidence(post, segs, weight)
         result = Segmentation(
-            [Segment(LABELS[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
+            [Segment(names[c], a, b, round(p, 4)) for (c, a, b), p in zip(segs, conf)],
             n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name, recording=motion.name,
         )
         free = decode_free(loglik, min_len, base.switch_penalty)
@@ -114,7 +125,7 @@ class GuidedSegmenter(Segmenter):
         guided_total = float(loglik[np.arange(len(states)), states].sum()) - base.switch_penalty * (len(seq) - 1)
         gap = free_ll - guided_total
         self.last_gap_ = gap
-        free_labels = [LABELS[c] for c, _, _ in runs(free)]
+        free_labels = [names[c] for c, _, _ in runs(free)]
         duration = len(motion) / motion.rate_hz
         if gap > self.contradiction_per_s * duration and free_labels != wanted:
             free_seg = base.predict(motion)

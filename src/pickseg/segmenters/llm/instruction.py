@@ -2,14 +2,16 @@
 
 The deterministic parser of :mod:`pickseg.segmenters.instructions` knows a fixed list of
 synonyms; a model also understands "give it a quarter turn, then draw it towards you". Its answer
-is constrained to the five primitives, logged and cached like every other call, and the built-in
-parser is the fallback when the answer names none.
+is constrained to the vocabulary's primitives (Table I's five, described, or a user's own, by
+name), logged and cached like every other call, and the built-in parser is the fallback when the
+answer names none.
 """
 
 from __future__ import annotations
 
 import json
 import re
+from typing import Sequence
 
 from ...types import LABELS
 from .backends import make_backend
@@ -22,34 +24,57 @@ SYSTEM = (
     "horizontal axis), twist (rotate it about the stem axis). List them in the order they are to be "
     'done, repeating one if it is done twice. Answer only JSON: {"primitives": ["twist", "pull"]}.'
 )
-SCHEMA = {
-    "type": "object",
-    "properties": {"primitives": {"type": "array", "items": {"type": "string", "enum": list(LABELS)},
-                                  "minItems": 1}},
-    "required": ["primitives"],
-}
+
+def schema(vocabulary: Sequence[str] = LABELS) -> dict:
+    """The answer's JSON schema: a non-empty list of the vocabulary's names."""
+    return {
+        "type": "object",
+        "properties": {"primitives": {"type": "array", "items": {"type": "string", "enum": list(vocabulary)},
+                                      "minItems": 1}},
+        "required": ["primitives"],
+    }
 
 
-def parse_primitives(text: str) -> list[str]:
-    """The primitives of a reply: the JSON list when there is one, else the labels in text order."""
+SCHEMA = schema(LABELS)
+
+
+def system_prompt(vocabulary: Sequence[str] = LABELS) -> str:
+    """Table I's primitives are described; a user's own can only be listed by name."""
+    if tuple(vocabulary) == LABELS:
+        return SYSTEM
+    example = json.dumps({"primitives": list(vocabulary[:2])})
+    return ("You turn an instruction into the ordered list of primitive actions it asks for. The only "
+            f"primitives are: {', '.join(vocabulary)}. List them in the order they are to be done, "
+            f"repeating one if it is done twice. Answer only JSON: {example}.")
+
+
+def parse_primitives(text: str, vocabulary: Sequence[str] = LABELS) -> list[str]:
+    """The primitives of a reply: the JSON list when there is one, else the names in text order."""
+    known = set(vocabulary)
     match = re.search(r"\{.*\}", text, re.S)
     if match:
         try:
             items = json.loads(match.group(0)).get("primitives", [])
-            seq = [str(x).strip().lower() for x in items if isinstance(x, str)]
-            if seq and all(s in LABELS for s in seq):
+            seq = [str(x).strip() for x in items if isinstance(x, str)]
+            seq = [x if x in known else x.lower() for x in seq]
+            if seq and all(s in known for s in seq):
                 return seq
         except (json.JSONDecodeError, AttributeError):
             pass
-    return re.findall(r"\b(" + "|".join(LABELS) + r")\b", text.lower())
+    by_lower = {name.lower(): name for name in vocabulary}
+    names = sorted(by_lower, key=len, reverse=True)  # the longest name first: move_obj before move
+    found = re.findall(r"(?<![\w\-])(?<!\w\.)(" + "|".join(map(re.escape, names)) + r")(?![\w\-]|\.\w)", text, re.I)
+    return [by_lower[x.lower()] for x in found]
 
 
 def sequence_from_llm(instruction: str, llm: str, base_url: str | None = None, log_path=None,
-                      no_cache: bool = False, timeout: float = 60.0) -> list[str]:
+                      no_cache: bool = False, timeout: float = 60.0,
+                      vocabulary: Sequence[str] = LABELS) -> list[str]:
     """Ask the model for the instruction's primitives (empty list when its answer names none)."""
     backend = make_backend(llm, base_url, timeout=timeout)
-    messages = [{"role": "system", "content": SYSTEM}, {"role": "user", "content": instruction}]
-    params = {"schema": SCHEMA, "max_tokens": 60, "temperature": 0.0, "seed": 0}
+    messages = [{"role": "system", "content": system_prompt(vocabulary)}, {"role": "user", "content": instruction}]
+    answer = schema(vocabulary)
+    params = {"schema": answer, "max_tokens": 60, "temperature": 0.0, "seed": 0}
     ident = backend.name if not getattr(backend, "base_url", None) else f"{backend.name}@{backend.base_url}"
     h = request_hash(ident, backend.model, messages, params)
     log = CallLog(log_path)
@@ -57,10 +82,10 @@ def sequence_from_llm(instruction: str, llm: str, base_url: str | None = None, l
     if hit is not None:
         log.add(backend=backend.name, model=hit.model, params=params, messages=messages, req_hash=h,
                 response=hit.response, latency_s=0.0, cached=True, approach="instruction")
-        return parse_primitives(hit.response or "")
-    reply = backend.complete(messages, schema=SCHEMA, max_tokens=60, temperature=0.0, seed=0)
+        return parse_primitives(hit.response or "", vocabulary)
+    reply = backend.complete(messages, schema=answer, max_tokens=60, temperature=0.0, seed=0)
     log.add(backend=backend.name, model=reply.model or backend.model, params=params, messages=messages,
             req_hash=h, response=reply.text, prompt_tokens=reply.prompt_tokens,
             completion_tokens=reply.completion_tokens, latency_s=round(reply.latency_s, 4),
             approach="instruction")
-    return parse_primitives(reply.text)
+    return parse_primitives(reply.text, vocabulary)
