@@ -173,7 +173,7 @@ def test_segment_save_writes_only_sidecar_and_store(client, data):
 @pytest.mark.parametrize("segs, needle", [
     ([{"label": "pull", "start": 0, "end": 40}, {"label": "twist", "start": 45, "end": 79}], "contiguous"),
     ([{"label": "pull", "start": 0, "end": 50}], "last segment ends"),
-    ([{"label": "wiggle", "start": 0, "end": 79}], "unknown label"),
+    ([{"label": "wig gle", "start": 0, "end": 79}], "may hold only letters"),
     ([], "no segments"),
 ])
 def test_invalid_corrections_are_refused(client, data, segs, needle):

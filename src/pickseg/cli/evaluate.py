@@ -148,5 +148,7 @@ def run(args: argparse.Namespace) -> int:
         args.dataset, specs, out_dir=args.out, jobs=args.jobs, force=args.force,
         progress=not (args.no_progress or args.quiet), plots=not args.no_plots, validation=args.validation,
         input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+    for note in result.notes:
+        warn(note)
     print_result(result)
     return report_failures(result)

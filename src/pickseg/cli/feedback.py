@@ -71,6 +71,20 @@ def run(args) -> int:
     return actions[args.action](args)
 
 
+def _known_labels(recording) -> tuple[str, ...]:
+    """Labels a typed correction may use: Table I's five, those of the recording's own sidecar
+    (a user's own primitives), and none."""
+    from ..errors import PicksegError
+    from ..io import read_label_spans
+    from ..types import LABELS, NONE
+
+    try:
+        own = {label for label, _, _ in read_label_spans(recording) or ()}
+    except PicksegError:
+        own = set()  # a broken sidecar does not stop a correction typed by hand
+    return (*LABELS, *sorted(own - set(LABELS) - {NONE}), NONE)
+
+
 def _add(args) -> int:
     from ..errors import PicksegError
     from ..feedback import Correction, FeedbackStore
@@ -83,8 +97,9 @@ def _add(args) -> int:
     motion = load_motion(args.recording, args)
     n = len(motion)
     if args.correct is not None:
+        labels = _known_labels(args.recording)
         try:
-            segments, repairs = repair(parse_reply(args.correct), n)
+            segments, repairs = repair(parse_reply(args.correct, labels), n, labels)
         except ReplyError as exc:
             raise PicksegError(args.recording, f"--correct: {exc}") from None
         for r in repairs:

@@ -108,7 +108,14 @@ def build_segmenter(args: argparse.Namespace):
     examples = []
     if args.examples:
         examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
-    return seg.fit(examples)
+    seg.fit(examples)
+    from ..segmenters.base import vocabulary_message
+
+    message = vocabulary_message(method, seg.vocabulary_, (lab for ex in examples for lab in ex.truth.labels),
+                                 f"the labels of {args.examples}")
+    if message:
+        warn(message)
+    return seg
 
 
 def _expand(paths: list[str], recursive: bool = False) -> list[Path]:

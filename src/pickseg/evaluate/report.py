@@ -132,6 +132,8 @@ def report_markdown(result: "EvaluationResult", plot_files: dict[str, Path]) -> 
         lines += _table(["true \\ predicted", *labels],
                         [[lab, *(str(v) for v in row)] for lab, row in zip(labels, conf["matrix"])])
         lines.append("")
+    if result.notes:
+        lines += ["## Notes", ""] + [f"- {note}" for note in result.notes] + [""]
     if result.failures:
         lines += ["## Failures", ""]
         lines += [f"- `{f.recording}` ({f.method}): {f.error}" for f in result.failures]

@@ -43,6 +43,7 @@ class MethodRun:
     predictions: dict[str, Segmentation] = field(default_factory=dict)
     info: dict[str, dict] = field(default_factory=dict)
     computed: int = 0  # predictions made in this run (the rest came from the cache)
+    vocabulary: tuple[str, ...] | None = None  # what the fitted method can name (None: not fitted here)
 
 
 @dataclass
@@ -58,6 +59,7 @@ class EvaluationResult:
     validation: list[str]
     options: InputOptions
     files: dict[str, Path] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)  # e.g. labels of the data a method cannot produce
 
     @property
     def ok(self) -> bool:
@@ -150,6 +152,7 @@ def run_method(
             except Exception as exc:  # noqa: BLE001 - a method that cannot fit fails its cases
                 results = {c.name: (None, f"fit failed: {error_text(exc)}") for c in todo}
             else:
+                run.vocabulary = tuple(seg.vocabulary_)
                 results = predict_cases(seg, todo, jobs, bar)
 
     for case in todo:
@@ -280,9 +283,28 @@ def evaluate_dataset(
         summaries[spec.label] = summarize(scores[spec.label].values())
         summaries[spec.label]["usage"] = _total_usage(run)
     result = EvaluationResult(dataset_dir, out_dir, methods, cases, runs, scores, summaries,
-                              failures, valid, options)
+                              failures, valid, options, notes=_vocabulary_notes(methods, runs, cases))
     write_outputs(result, plots=plots)
     return result
+
+
+def _vocabulary_notes(methods: list[MethodSpec], runs: dict[str, MethodRun], cases: list[Case]) -> list[str]:
+    """A line per method that cannot name some of the test recordings' labels (e.g. rules, which
+    stays Table I, on a user's own primitives). A method answered from the cache tells its
+    vocabulary by what it predicted."""
+    from ..segmenters.base import vocabulary_message
+
+    truth = {lab for c in cases for lab in c.truth.labels}
+    notes = []
+    for spec in methods:
+        run = runs[spec.label]
+        vocabulary = run.vocabulary
+        if vocabulary is None:
+            vocabulary = sorted({lab for p in run.predictions.values() for lab in p.labels})
+        message = vocabulary_message(spec.label, vocabulary, truth, "labels of the test recordings")
+        if message:
+            notes.append(message)
+    return notes
 
 
 def _total_usage(run: MethodRun) -> dict | None:

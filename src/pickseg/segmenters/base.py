@@ -8,9 +8,9 @@ state: two segmenters built alike answer alike.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Iterable, Sequence
 
-from ..types import Motion, Segmentation
+from ..types import LABELS, NONE, Motion, Segmentation
 
 
 @dataclass
@@ -25,6 +25,9 @@ class Segmenter:
     """Base class: subclasses set ``name`` and implement ``predict`` (and ``fit`` if they learn)."""
 
     name = "base"
+    vocabulary_: tuple[str, ...] = LABELS
+    """The primitives the method can name (besides ``none``): Table I's five unless it learned
+    others in ``fit``."""
 
     def fit(self, examples: Sequence[Example] = ()) -> "Segmenter":
         return self
@@ -38,3 +41,17 @@ class Segmenter:
     def get_params(self) -> dict:
         """Constructor parameters, for logs and reports (scikit-learn style)."""
         return {k: v for k, v in vars(self).items() if not k.startswith("_") and not k.endswith("_")}
+
+
+def vocabulary_message(method: str, vocabulary: Iterable[str], labels: Iterable[str], source: str) -> str | None:
+    """One line saying which of ``source``'s labels a method that names only ``vocabulary``
+    cannot produce (or None when it can produce them all): a user should be told, rather than
+    find them missing from every result."""
+    vocabulary = tuple(vocabulary)
+    missing = sorted(set(labels) - set(vocabulary) - {NONE})
+    if not missing:
+        return None
+    shown = ", ".join(missing[:8]) + (f" and {len(missing) - 8} more" if len(missing) > 8 else "")
+    builtin = vocabulary == LABELS
+    return (f"{method} names only {'Table I' + chr(39) + 's ' if builtin else ''}{', '.join(vocabulary)}: "
+            f"it cannot produce {shown} ({source})" + ("; --method examples learns them" if builtin else ""))

@@ -39,8 +39,6 @@ class FrameSegmenter(Segmenter):
     Table I's five unless a subclass learned other primitives in ``fit``.
     """
 
-    vocabulary_: tuple[str, ...] = LABELS
-
     def __init__(
         self,
         min_duration_s: float = 0.3,

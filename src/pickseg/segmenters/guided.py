@@ -65,6 +65,7 @@ class GuidedSegmenter(Segmenter):
             self.base_ = self.base
         else:
             self.base_ = ExamplesSegmenter(**(self.examples_params or {})).fit(examples)
+        self.vocabulary_ = self.base_.vocabulary_
         self.sequence_ = self._resolve_sequence()
         return self
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import PicksegError
 from ..io.dataset import RECORDING_SUFFIXES
-from ..types import LABELS, Motion, Segment, Segmentation
+from ..types import LABELS, NONE, Motion, Segment, Segmentation, vocabulary_of
 from .paths import PathRefused, Root
 
 STATE_DIR = ".pickseg"
@@ -215,8 +215,25 @@ class Workspace:
             "repairs": list(m.repairs),
             "truth": None if truth is None else {**truth.to_dict(), "text": truth.to_text()},
             "runs": [r.to_dict() for r in loaded.runs.values()],
-            "labels": list(LABELS),
+            "labels": self.vocabulary(*([truth] if truth else []), *(r.segmentation for r in loaded.runs.values())),
         }
+
+    def vocabulary(self, *segmentations: Segmentation) -> list[str]:
+        """The labels the page offers: the primitives the served folder's sidecars and the given
+        segmentations name (Table I's five when they are all among those), then ``none``."""
+        from ..io import labels_path, read_label_spans
+
+        names = {lab for seg in segmentations for lab in seg.labels}
+        for path in self._recording_files():
+            sidecar = labels_path(path)
+            if not sidecar.is_file() or not sidecar.resolve().is_relative_to(self.root.path):
+                continue
+            try:
+                names.update(label for label, _, _ in read_label_spans(sidecar) or ())
+            except PicksegError:
+                continue  # a broken sidecar is reported when its recording is opened
+        found = vocabulary_of(names)
+        return [*(LABELS if set(found) <= set(LABELS) else found), NONE]
 
     # -- methods -------------------------------------------------------------------------------
     def segment(self, rel: str, method: str, params: dict | None) -> dict:
@@ -288,9 +305,12 @@ class Workspace:
 
         if len(text) > MAX_TEXT_CHARS:
             raise PicksegError(rel, f"text longer than {MAX_TEXT_CHARS} characters")
-        motion = self._load(rel).motion
+        loaded = self._load(rel)
+        motion = loaded.motion
+        truth = self.truth(rel, motion)
+        labels = self.vocabulary(*([truth] if truth else []), *(r.segmentation for r in loaded.runs.values()))
         try:
-            segments, repairs = repair(parse_reply(text), len(motion))
+            segments, repairs = repair(parse_reply(text, labels), len(motion), labels)
         except ReplyError as exc:
             raise PicksegError(rel, f"cannot read the text form: {exc}") from None
         seg = Segmentation(segments, len(motion), motion.rate_hz, "typed", rel, repairs)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import re
 from dataclasses import dataclass
+from typing import Sequence
 
 from ...types import LABELS
 
@@ -27,13 +28,15 @@ class RawSegment:
     end: int
 
 
-def segmentation_schema(max_segments: int | None = None, n_samples: int | None = None) -> dict:
+def segmentation_schema(max_segments: int | None = None, n_samples: int | None = None,
+                        labels: Sequence[str] = LABELS) -> dict:
     """The JSON schema of an answer: ``{"segments": [{"start", "end", "label"}]}``.
 
     ``max_segments`` and ``n_samples`` bound the list and the indices (``0 … n_samples-1``, as an
     integer enum): for a grammar-constrained backend, where they stop a small model from
     listing segments forever or writing indices the series does not have. OpenAI's strict mode
-    rejects such bounds, so remote requests go without them.
+    rejects such bounds, so remote requests go without them. ``labels`` are those the answer
+    may use (the prompt's vocabulary).
     """
     index: dict = {"type": "integer"}
     if n_samples:
@@ -45,7 +48,7 @@ def segmentation_schema(max_segments: int | None = None, n_samples: int | None =
         "properties": {
             "start": index,
             "end": index,
-            "label": {"type": "string", "enum": list(LABELS)},
+            "label": {"type": "string", "enum": list(labels)},
         },
         "required": ["start", "end", "label"],
         "additionalProperties": False,
@@ -63,13 +66,17 @@ _JSON_ITEM = re.compile(r'\{\s*"label"\s*:\s*"([^"]*)"\s*,\s*"start"' + _NUM + r
 _JSON_ITEM_RANGE_FIRST = re.compile(  # the order our schema asks for
     r'\{\s*"start"' + _NUM + r'\s*,\s*"end"' + _NUM + r'\s*,\s*"label"\s*:\s*"([^"]*)"')
 _DASH = r"(?:\u2013|\u2014|\u2012|\u2212|-|to)"
-_TEXT = re.compile(
-    rf"\b([A-Za-z]+)\b[\s:]*(\(\s*)?(indices|index|idx)?\s*:?\s*(\d+)\s*{_DASH}\s*(\d+)",
-    re.IGNORECASE)
+_RANGE = rf"[\s:]*(\(\s*)?(indices|index|idx)?\s*:?\s*(\d+)\s*{_DASH}\s*(\d+)"
+_TEXT = re.compile(rf"\b([A-Za-z]+)\b{_RANGE}", re.IGNORECASE)
+# a user's own labels (pickseg.types.check_label): digits, '_', '-' and inner '.' too
+_TEXT_ANY = re.compile(rf"(?<![\w\-.])([^\W_][\w\-]*(?:\.[\w\-]+)*){_RANGE}", re.IGNORECASE)
 
 
-def parse_reply(text: str) -> list[RawSegment]:
-    """Triples in the order written; JSON first, the paper's text form otherwise."""
+def parse_reply(text: str, vocabulary: Sequence[str] = LABELS) -> list[RawSegment]:
+    """Triples in the order written; JSON first, the paper's text form otherwise.
+
+    ``vocabulary`` says which words name a segment in prose (labels are compared lower-cased).
+    """
     if not text or not text.strip():
         raise ReplyError("the reply is empty")
     cleaned = _FENCE.sub(" ", text).replace("*", "").replace("`", "")
@@ -79,7 +86,7 @@ def parse_reply(text: str) -> list[RawSegment]:
         found = found or [RawSegment(lab.lower(), int(a), int(b))
                           for a, b, lab in _JSON_ITEM_RANGE_FIRST.findall(cleaned)]
     if not found:
-        found = _from_text(cleaned)
+        found = _from_text(cleaned, vocabulary)
     if not found:
         snippet = " ".join(text.split())[:120]
         raise ReplyError(f"no segments found in the reply {snippet!r}")
@@ -109,12 +116,14 @@ def _from_json(text: str) -> list[RawSegment] | None:
     return None
 
 
-def _from_text(text: str) -> list[RawSegment]:
+def _from_text(text: str, vocabulary: Sequence[str] = LABELS) -> list[RawSegment]:
+    known = {v.lower() for v in vocabulary}
+    pattern = _TEXT if tuple(vocabulary) == LABELS else _TEXT_ANY
     out = []
-    for m in _TEXT.finditer(text):
+    for m in pattern.finditer(text):
         word = m.group(1).lower()
         explicit = bool(m.group(2) or m.group(3))  # "(Index a–b)" names a segment, whatever the word
-        if word in LABELS or (explicit and word not in _PROSE):
+        if word in known or (explicit and word not in _PROSE):
             out.append(RawSegment(word, int(m.group(4)), int(m.group(5))))
     return out
 

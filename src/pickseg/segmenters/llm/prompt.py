@@ -7,6 +7,10 @@ and their corrections. The series to segment is the user message, with its sampl
 When a prompt exceeds the window, examples are reduced first (raw tables decimated, fewer per
 primitive, then summarised), then corrections, and the series itself last; a note says what
 was dropped.
+
+The labels the prompt lists are the examples' vocabulary (:func:`prompt_vocabulary`): Table I's
+five for the paper's data, a user's own primitives (and ``none``) otherwise. Approach A shows no
+examples and stays Table I.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from dataclasses import dataclass, replace
 from typing import Generator, Iterator, Sequence
 
 from ...errors import PicksegError
-from ...types import LABELS, Motion
+from ...types import LABELS, NONE, Motion, vocabulary_of
 from ..base import Example
 from .encoding import ENCODINGS, encode
 from .templates import Templates
@@ -48,6 +52,36 @@ class Prompt:
     notes: list[str]
 
 
+def prompt_vocabulary(approach: str, examples: Sequence[Example] = ()) -> tuple[str, ...]:
+    """The primitives a prompt lists: Table I's five for approach A or when the examples name
+    only those, else the examples' own (sorted)."""
+    if check_approach(approach) == "A":
+        return LABELS
+    names = vocabulary_of(lab for ex in examples for lab in ex.truth.labels)
+    return LABELS if set(names) <= set(LABELS) else names
+
+
+def answer_labels(vocabulary: Sequence[str]) -> tuple[str, ...]:
+    """Labels an answer may use: a user's vocabulary may also say ``none`` (Table I's may not,
+    as in the paper)."""
+    return tuple(vocabulary) if tuple(vocabulary) == LABELS else (*vocabulary, NONE)
+
+
+def label_values(vocabulary: Sequence[str]) -> dict[str, str]:
+    """Template values that name the vocabulary (``{labels}``, ``{labels_or}``, the example answer)."""
+    vocabulary = tuple(vocabulary)
+    if vocabulary == LABELS:
+        return {"labels": ", ".join(LABELS), "labels_or": "pull, slide, swing, tilt or twist",
+                "example_names": "a slide and then a pull",
+                "example_answer": "slide (Index 0\u201321), pull (Index 22\u201339)"}
+    allowed = answer_labels(vocabulary)
+    first, second = vocabulary[0], vocabulary[1 % len(vocabulary)]
+    return {"labels": ", ".join(vocabulary) + f" (a span that is none of them is labelled {NONE})",
+            "labels_or": ", ".join(allowed[:-1]) + f" or {allowed[-1]}",
+            "example_names": f"{first} and then {second}",
+            "example_answer": f"{first} (Index 0\u201321), {second} (Index 22\u201339)"}
+
+
 def check_approach(approach: str) -> str:
     a = approach if approach == "feedback" else approach.upper()
     if a not in APPROACHES:
@@ -69,6 +103,9 @@ class PromptBuilder:
         self.examples = _by_label(examples) if self.approach in _SHOWS_EXAMPLES else {}
         self.corrections = list(corrections) if self.approach == "feedback" else []
         self.per_label = per_label
+        self.vocabulary = prompt_vocabulary(self.approach, examples)
+        self.answer_labels = answer_labels(self.vocabulary)
+        self.vocabulary_notes: list[str] = []
         if self.approach in _SHOWS_EXAMPLES and not any(self.examples.values()):
             raise PicksegError(None, f"approach {self.approach} shows example recordings: give "
                                "labelled examples (e.g. --examples DIR with a train/ folder)")
@@ -80,9 +117,12 @@ class PromptBuilder:
     def build(self, motion: Motion, plan: PromptPlan | None = None) -> list[dict]:
         plan = plan or self.base_plan()
         t = self.templates
-        parts = [t.text("role"), t.text("rules")]
+        names = label_values(self.vocabulary)
+        parts = [t.render("role", **names), t.text("rules")]
         if self.approach in _EXPLAINS:
-            parts.append(t.text("explanation"))
+            explanation = self._explanation()
+            if explanation:
+                parts.append(explanation)
         encodings = {self.encoding}
         if self.examples or self.corrections:
             encodings.add(plan.example_encoding)
@@ -100,14 +140,28 @@ class PromptBuilder:
                 for i, c in enumerate(corrections)
             ]
             parts.append(t.render("feedback", corrections="\n\n".join(blocks)))
-        parts.append(t.text("output"))
+        parts.append(t.render("output", **names))
         user = t.render("series", n_samples=len(motion), last_index=len(motion) - 1,
                         series=encode(motion, self.encoding, step=plan.series_step))
         return [{"role": "system", "content": "\n\n".join(parts)}, {"role": "user", "content": user}]
 
+    def _explanation(self) -> str:
+        """Table I's characteristics of the vocabulary's primitives (all of it for Table I's own)."""
+        text = self.templates.text("explanation")
+        if self.vocabulary == LABELS:
+            return text
+        lines = text.splitlines()
+        kept = [ln for ln in lines if ln.startswith("- ") and ln[2:].split(":")[0].strip() in self.vocabulary]
+        if not kept:
+            self.vocabulary_notes = [f"approach {self.approach}: Table I's characteristics describe none of the "
+                                     f"examples' primitives ({', '.join(self.vocabulary)}); the prompt shows the "
+                                     "examples without them"]
+            return ""
+        return "\n".join([ln for ln in lines if not ln.startswith("- ")] + kept)
+
     def _example_blocks(self, plan: PromptPlan) -> list[str]:
         out, number = [], 1
-        for label in LABELS:
+        for label in sorted(self.examples):
             for ex in self.examples.get(label, [])[: plan.per_label]:
                 text = label if len(ex.truth.segments) == 1 else ex.truth.to_text()
                 out.append(self.templates.render(
@@ -132,7 +186,7 @@ class PromptBuilder:
             tokens = backend.count_messages(messages)
             tried += 1
             if tokens <= budget:
-                notes = self._notes(base, plan, backend.context_window)
+                notes = self.vocabulary_notes + self._notes(base, plan, backend.context_window)
                 return Prompt(messages, tokens, plan, notes)
         if self.encoding == "summary":
             advice = ("use a model with a larger context window (or, if pickseg underestimates it, "

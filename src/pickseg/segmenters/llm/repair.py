@@ -8,18 +8,27 @@ left at all, is not guessable: :class:`~.parse.ReplyError`, so the caller can as
 
 from __future__ import annotations
 
+from dataclasses import replace
+from typing import Sequence
+
 from ...types import LABELS, Segment
 from .parse import RawSegment, ReplyError
 
 
-def repair(raw: list[RawSegment], n_samples: int) -> tuple[list[Segment], list[str]]:
-    """Contiguous segments covering ``0 … n_samples-1`` and the list of repairs made."""
+def repair(raw: list[RawSegment], n_samples: int,
+           vocabulary: Sequence[str] = LABELS) -> tuple[list[Segment], list[str]]:
+    """Contiguous segments covering ``0 … n_samples-1`` and the list of repairs made.
+
+    Labels must be in ``vocabulary`` (compared lower-cased, answered in its own spelling).
+    """
     if n_samples <= 0:
         raise ReplyError("the series is empty")
-    bad = sorted({r.label for r in raw if r.label not in LABELS})
+    known = {v.lower(): v for v in vocabulary}
+    bad = sorted({r.label for r in raw if r.label.lower() not in known})
     if bad:
         raise ReplyError(f"unknown label(s) {', '.join(map(repr, bad))} "
-                         f"(expected one of {', '.join(LABELS)})")
+                         f"(expected one of {', '.join(vocabulary)})")
+    raw = [replace(r, label=known[r.label.lower()]) for r in raw]
     if not raw:
         raise ReplyError("no segments")
     last = n_samples - 1

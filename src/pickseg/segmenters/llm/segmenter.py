@@ -20,7 +20,7 @@ from ..base import Example, Segmenter
 from .backends import Backend, Completion, make_backend
 from .log import CallLog, request_hash
 from .parse import ReplyError, parse_reply, segmentation_schema
-from .prompt import Prompt, PromptBuilder, check_approach
+from .prompt import Prompt, PromptBuilder, check_approach, prompt_vocabulary
 from .repair import repair
 from .templates import Templates
 
@@ -88,6 +88,7 @@ class LLMSegmenter(Segmenter):
 
             examples = default_examples()
         self.examples_ = examples
+        self.vocabulary_ = prompt_vocabulary(self.approach, examples)
         self._builder = None
         return self
 
@@ -108,7 +109,8 @@ class LLMSegmenter(Segmenter):
             raise PicksegError(motion.path, "empty motion: nothing to segment")
         prompt = builder.fit(motion, backend, self.max_tokens)
         local = backend.name == "local"  # a grammar: bound the list and the indices too
-        schema = segmentation_schema(LOCAL_MAX_SEGMENTS if local else None, len(motion) if local else None)
+        schema = segmentation_schema(LOCAL_MAX_SEGMENTS if local else None, len(motion) if local else None,
+                                     labels=builder.answer_labels)
         messages = prompt.messages
         call_ids: list[int] = []
         error: ReplyError | None = None
@@ -116,14 +118,16 @@ class LLMSegmenter(Segmenter):
             reply = self._call(backend, messages, schema, motion)
             call_ids.append(reply.call_id)
             try:
-                segments, repairs = repair(parse_reply(reply.text), len(motion))
+                segments, repairs = repair(parse_reply(reply.text, builder.answer_labels), len(motion),
+                                           builder.answer_labels)
             except ReplyError as exc:
                 error = exc
                 self._log().set_repairs(reply.call_id, [], error=f"invalid answer: {exc}")
                 if attempt == 0:
                     with self._lock:
                         self.usage_["reasks"] += 1
-                    retry = builder.templates.render("retry", error=str(exc), last_index=len(motion) - 1)
+                    retry = builder.templates.render("retry", error=str(exc), last_index=len(motion) - 1,
+                                                     labels=", ".join(builder.answer_labels))
                     messages = messages + [{"role": "assistant", "content": reply.text},
                                            {"role": "user", "content": retry}]
                 continue
