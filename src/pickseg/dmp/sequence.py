@@ -78,6 +78,9 @@ class DMPSequence:
         ended, so the chain stays continuous in pose and velocity.
         """
         scales, goals = scales or {}, goals or {}
+        bad = sorted(k for k in (*scales, *goals) if not 0 <= k < len(self.primitives_))
+        if bad:
+            raise PicksegError(None, f"no primitive {bad[0]} (there are {len(self.primitives_)}, indexed from 0)")
         demo = self.demonstration_
         out = np.empty((len(demo), 7))
         y, yd = self.smoothed_.y[0].copy(), self.start_velocity_.copy()
