@@ -22,11 +22,12 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import PicksegError
-from ..types import LABELS, Motion, check_label, vocabulary_of
+from ..types import LABELS, NONE, Motion, Segment, Segmentation, check_label, vocabulary_of
 from .base import Example
 from .features import FeatureConfig, frame_features
 from .frames import FrameSegmenter
 from .rules import rules_posterior
+from .segment_model import NONE_MOVING, SegmentModel, Span
 
 MODEL_FORMAT = "pickseg-examples-model/1"
 STROKE_WEIGHT = 10.0
@@ -145,11 +146,37 @@ class ExamplesSegmenter(FrameSegmenter):
         self.means_, self.covs_, self.present_ = means, covs, present
         self.n_examples_ = len(examples)
         self.n_frames_ = int(len(y))
+        self.segment_model_ = None
+        if self.vocabulary_ != LABELS:
+            self.segment_model_ = self._fit_segment_model(examples)
         if builtin:
             store_builtin(self)
         return self
 
+    def _fit_segment_model(self, examples: list[Example]) -> SegmentModel:
+        """A user's own primitives are learned whole, as units of motion (strokes, pauses,
+        displacement, order), with ``none`` for their gaps: see :mod:`.segment_model`. The
+        per-frame Gaussians above stay for what reads posteriors (``guided``, ``--explain``)."""
+        recs = [(ex.motion, [Span(s.label, s.start, s.end) for s in ex.truth.segments]) for ex in examples]
+        return SegmentModel(seed=self.seed, max_misalignment_deg=self.max_misalignment_deg).fit(recs)
+
     # ------------------------------------------------------------------ answering
+    def predict(self, motion: Motion) -> Segmentation:
+        """Table I's vocabulary: the per-frame decoding of :class:`FrameSegmenter`; any other:
+        the segment model's, every segment with the share of its evidence its label holds."""
+        model = getattr(self, "segment_model_", None)
+        if model is None:
+            return super().predict(motion)
+        segs = model.decode(motion)
+        conf = model.confidence(motion, segs)
+        result = Segmentation([Segment(lab, a, b, round(c, 4)) for (lab, a, b), c in zip(segs, conf)],
+                              n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name,
+                              recording=motion.name)
+        if model.frame_yaw_:
+            result.notes.append(f"read with the lab frame turned {model.frame_yaw_:+.0f}° about the vertical "
+                                "(the examples' frame explains it better that way)")
+        return result
+
     def _check_fitted(self) -> None:
         if not hasattr(self, "means_"):
             raise PicksegError(None, "the examples method must be fitted (or given --model) before predicting")
@@ -204,6 +231,8 @@ class ExamplesSegmenter(FrameSegmenter):
             "n_examples": self.n_examples_,
             "n_frames": self.n_frames_,
         }
+        if getattr(self, "segment_model_", None) is not None:
+            doc["segment_model"] = self.segment_model_.to_dict()
         atomic_write_text(Path(path), json.dumps(doc))
 
     @classmethod
@@ -238,4 +267,12 @@ class ExamplesSegmenter(FrameSegmenter):
         dim = seg.means_.shape[1] if seg.means_.ndim == 2 else -1
         if (seg.means_.shape[0] != k or seg.covs_.shape != (k, dim, dim) or seg.present_.shape != (k,)):
             raise PicksegError(path, f"model file has the wrong shape for its {k} primitives")
+        seg.segment_model_ = None
+        if "segment_model" in doc:
+            try:
+                seg.segment_model_ = SegmentModel.from_dict(doc["segment_model"])
+            except (KeyError, TypeError, ValueError, AttributeError) as exc:
+                raise PicksegError(path, f"model file is damaged (segment model: {exc})") from None
+            if set(seg.segment_model_.labels_) - {NONE, NONE_MOVING} != set(vocabulary):
+                raise PicksegError(path, "model file is damaged (the segment model's labels are not its vocabulary)")
         return seg

@@ -26,11 +26,11 @@ from typing import Sequence
 
 import numpy as np
 
-from ..types import Motion
+from ..types import NONE, Motion
 from .features import FeatureConfig, frame_features
 from .motion import MotionEvidence, motion_evidence, pauses
 
-NONE = "none"
+
 NONE_MOVING = "none~moving"  # internal: a gap in which the hand moves; answered as none
 NEG = -1e18
 EPS = 1e-9
