@@ -85,6 +85,8 @@ def pool(scores: list[dict]) -> dict:
     named = [ok for lab, ok in marks if lab != NONE]
     res["labels_all"] = (sum(ok for _, ok in marks), len(marks))
     res["labels_named"] = (sum(named), len(named))
+    units = [ok for lab, ok in marks if lab not in (NONE, "idle")]
+    res["labels_units"] = (sum(units), len(units))
     return res
 
 
@@ -196,10 +198,12 @@ def main(argv=None) -> int:
         res, preds = loro(runs)
         print(row("pickseg (examples: the other 8 runs)", res))
         print(row("… the same through load_examples + ExamplesSegmenter", user_path_scores(paths)))
+        units = "{}/{}".format(*res["labels_units"])
         for name, kw in (("speed minima", {}), ("speed minima + pauses", {"pause_level": 0.08})):
             sc = [score_run(s, minima_rule(m, **kw), m.rate_hz) for _, m, s in runs]
             print(row(f"{name} (baseline)", pool(sc), labels=False))
         print(row("pickseg with no labels (built-in examples)", builtin_scores(runs), labels=False))
+        print(f"\npickseg's movement units (named segments other than idle) named right: {units}")
         if args.predictions:
             for name, pred in preds:
                 print(f"- {name}: " + ", ".join(f"{lab} {a / 20:.2f}-{(b + 1) / 20:.2f}" for lab, a, b in pred))
