@@ -429,3 +429,50 @@ def test_feedback_protocol_keeps_dotted_names_apart(server, train, target):
     preds = feedback_protocol(make, train, tests, validation=("run.1", "run.3.MAT"))
     assert sorted(preds) == ["run.2.mat", "run.4.mat"]
     assert server.requests[-1]["json"]["messages"][0]["content"].count("Your answer: " + PAPER) == 2
+
+
+# --- a user's own vocabulary --------------------------------------------------------------------
+OWN = {"pull": "reach_out", "slide": "shift_left", "swing": "wave", "tilt": "nod", "twist": "screw_in"}
+
+
+def _own_names(examples):
+    from pickseg.segmenters.base import Example
+
+    return [Example(ex.motion, Segmentation([Segment(OWN[s.label], s.start, s.end) for s in ex.truth.segments],
+                                            ex.truth.n_samples, ex.truth.rate_hz)) for ex in examples]
+
+
+@pytest.mark.parametrize("approach", ["B", "C"])
+def test_approaches_b_and_c_list_the_examples_own_labels_and_answer_in_them(server, train, target, approach):
+    server.reply("screw_in (Index 0–62), nod (Index 63–112), reach_out (Index 113–170)")
+    out = seg(server, approach, _own_names(train)).predict(target)
+    assert out.labels == ["screw_in", "nod", "reach_out"]
+    request = server.requests[0]["json"]
+    system = request["messages"][0]["content"]
+    assert "each one of: nod, reach_out, screw_in, shift_left, wave (a span that is none of them is labelled none)" in system
+    assert "where LABEL is nod, reach_out, screw_in, shift_left, wave or none." in system
+    assert "Example 1: nod" in system and "Example 25: wave" in system
+    assert not any(name in system for name in ("pull", "twist", "tilt")) and TABLE_I_PULL not in system
+    schema = json.dumps(request.get("response_format", {}))
+    assert '"enum": ["nod", "reach_out", "screw_in", "shift_left", "wave", "none"]' in schema
+    if approach == "C":  # Table I describes none of them: said, not silently dropped
+        assert any("Table I's characteristics describe none" in n for n in out.notes)
+
+
+def test_approach_a_stays_table_one_whatever_the_examples_are_called(server, train, target):
+    server.reply(PAPER)
+    llm = seg(server, "A", _own_names(train))
+    assert llm.vocabulary_ == ("pull", "slide", "swing", "tilt", "twist")
+    out = llm.predict(target)
+    system = server.requests[0]["json"]["messages"][0]["content"]
+    assert "each one of: pull, slide, swing, tilt, twist." in system and TABLE_I_PULL in system
+    assert "reach_out" not in system and out.labels == ["twist", "tilt", "pull"]
+
+
+def test_an_answer_outside_the_own_vocabulary_is_asked_again(server, train, target):
+    server.reply("twist (Index 0–170)").reply("screw_in (Index 0–170)")
+    out = seg(server, "B", _own_names(train)).predict(target)
+    assert out.labels == ["screw_in"]
+    retry = server.requests[1]["json"]["messages"][-1]["content"]
+    assert "unknown label(s) 'twist'" in retry
+    assert "using only the labels nod, reach_out, screw_in, shift_left, wave, none." in retry

@@ -150,3 +150,33 @@ def test_a_model_with_bad_labels_is_refused(foreign_model, tmp_path, labels, why
     (tmp_path / "m.json").write_text(json.dumps(doc))
     with pytest.raises(PicksegError, match=why):
         ExamplesSegmenter.load(tmp_path / "m.json")
+
+
+def test_guided_aligns_to_the_users_own_names_in_the_sentence(foreign_model):
+    from pickseg.preprocess import preprocess
+    from pickseg.segmenters.guided import GuidedSegmenter
+    from pickseg.synth import generate
+
+    motion = preprocess(generate(["twist", "pull"], 3, tier="realistic")[0])
+    guided = GuidedSegmenter(instruction="screw in, then reach out", base=foreign_model).fit()
+    assert guided.sequence_ == ["screw_in", "reach_out"] and guided.vocabulary_ == foreign_model.vocabulary_
+    out = guided.predict(motion)
+    assert out.labels == ["screw_in", "reach_out"]
+    assert guided.predict(motion, ["nod", "wave"]).labels == ["nod", "wave"]  # the order is the sentence's
+    with pytest.raises(PicksegError, match="unknown primitive.*twist.*the examples teach nod, reach_out"):
+        guided.predict(motion, ["twist"])
+    with pytest.raises(PicksegError, match="names no primitive .name the primitives: nod, reach_out"):
+        GuidedSegmenter(instruction="twist it, then pull it", base=foreign_model).fit()
+
+
+def test_rules_stays_table_one_and_the_message_names_what_it_cannot_produce():
+    from pickseg.segmenters import get_segmenter
+    from pickseg.segmenters.base import vocabulary_message
+    from pickseg.segmenters.default_examples import default_examples
+
+    rules = get_segmenter("rules").fit(_renamed(default_examples()[:2]))
+    assert rules.vocabulary_ == LABELS
+    msg = vocabulary_message("rules", rules.vocabulary_, ["reach_out", NONE, "pull", "nod"], "the labels of DIR")
+    assert msg == ("rules names only Table I's pull, slide, swing, tilt, twist: it cannot produce nod, reach_out "
+                   "(the labels of DIR); --method examples learns them")
+    assert vocabulary_message("rules", LABELS, ["pull", NONE], "x") is None

@@ -2,7 +2,8 @@
 
 The Table II cell of a true segment lists its label and one mark per method that recognised it
 (``tilt ●A ●C``), or ``✗`` when none did; the totals follow in the paper's form
-(``Approach A: 11 / 56 (19%)``).
+(``Approach A: 11 / 56 (19%)``). Gaps in the labels (true ``none`` segments) are no primitive:
+they get no cell, and their count of those called ``none`` follows the totals.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..metrics import fraction_text
+from ..types import NONE as NO_LABEL
 from .methods import marks_for
 
 if TYPE_CHECKING:
@@ -26,11 +28,17 @@ def ordinal(i: int) -> str:
     return f"{i}{suffix}"
 
 
+def _named(case: "Case") -> int:
+    return sum(seg.label != NO_LABEL for seg in case.truth.segments)
+
+
 def _cells(result: "EvaluationResult", case: "Case") -> list[str]:
-    """One ``label ●A ●C`` string per true segment of a case."""
+    """One ``label ●A ●C`` string per named true segment of a case (gaps are not scored)."""
     marks = marks_for(result.methods)
     cells = []
     for i, seg in enumerate(case.truth.segments):
+        if seg.label == NO_LABEL:
+            continue
         hits = [f"{MARK}{marks[m.label]}" for m in result.methods
                 if (s := result.scores[m.label].get(case.name)) is not None and s["marks"][i]]
         cells.append(f"{seg.label} " + (" ".join(hits) if hits else NONE))
@@ -46,8 +54,14 @@ def missing_note(result: "EvaluationResult", case_name: str) -> str:
 
 def totals_lines(result: "EvaluationResult") -> list[str]:
     """``rules: 54 / 56 (96%)`` per method, in the paper's form."""
-    return [f"{m.title}: {fraction_text(result.summaries[m.label]['correct'], result.summaries[m.label]['segments'])}"
-            for m in result.methods]
+    lines = [f"{m.title}: {fraction_text(result.summaries[m.label]['correct'], result.summaries[m.label]['segments'])}"
+             for m in result.methods]
+    for m in result.methods:
+        gaps = result.summaries[m.label].get("none_segments", 0)
+        if gaps:
+            lines.append(f"{m.title}: gaps in the labels called {NO_LABEL}: "
+                         f"{fraction_text(result.summaries[m.label]['none_correct'], gaps)}")
+    return lines
 
 
 def tally_lines(result: "EvaluationResult") -> list[str]:
@@ -101,10 +115,10 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def report_markdown(result: "EvaluationResult", plot_files: dict[str, Path]) -> str:
-    n_cols = max(len(c.truth.segments) for c in result.cases)
+    n_cols = max(_named(c) for c in result.cases)
     lines = [f"# pickseg evaluation: {result.dataset}", ""]
     lines += [f"{len(result.cases)} test recordings, "
-              f"{sum(len(c.truth.segments) for c in result.cases)} true segments; methods: "
+              f"{sum(_named(c) for c in result.cases)} true segments; methods: "
               + ", ".join(f"{m.title} (`{m.label}`)" for m in result.methods) + ".", ""]
     lines += ["## Classification per segment (Table II)", "",
               "A segment counts as recognised when the predicted segment overlapping it most "

@@ -161,6 +161,8 @@ def run_method(
             failures.append(Failure(spec.label, case.name, info))
             continue
         pred.method, pred.recording = spec.label, case.path.name
+        if run.vocabulary is not None:  # kept with the prediction, for a later run from the cache
+            info = {**info, "vocabulary": list(run.vocabulary)}
         cache.put(case.name, pred, info, case.digest)
         run.predictions[case.name], run.info[case.name] = pred, info
         run.computed += 1
@@ -290,8 +292,8 @@ def evaluate_dataset(
 
 def _vocabulary_notes(methods: list[MethodSpec], runs: dict[str, MethodRun], cases: list[Case]) -> list[str]:
     """A line per method that cannot name some of the test recordings' labels (e.g. rules, which
-    stays Table I, on a user's own primitives). A method answered from the cache tells its
-    vocabulary by what it predicted."""
+    stays Table I, on a user's own primitives). A method answered from the cache has its
+    vocabulary kept with its predictions."""
     from ..segmenters.base import vocabulary_message
 
     truth = {lab for c in cases for lab in c.truth.labels}
@@ -300,7 +302,10 @@ def _vocabulary_notes(methods: list[MethodSpec], runs: dict[str, MethodRun], cas
         run = runs[spec.label]
         vocabulary = run.vocabulary
         if vocabulary is None:
-            vocabulary = sorted({lab for p in run.predictions.values() for lab in p.labels})
+            kept = [i["vocabulary"] for i in run.info.values() if isinstance(i, dict) and i.get("vocabulary")]
+            if not kept:
+                continue  # nothing tells what it can name (a feedback run, an old cache)
+            vocabulary = kept[0]
         message = vocabulary_message(spec.label, vocabulary, truth, "labels of the test recordings")
         if message:
             notes.append(message)
