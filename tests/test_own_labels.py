@@ -144,3 +144,12 @@ def test_a_labels_file_with_overlaps_or_past_the_end_is_one_line_exit_2(tmp_path
         assert len(errors) == 1 and errors[0].startswith(f"pickseg: error: {tmp_path / 'run.labels.json'}: segment ")
         assert needle in errors[0] and "Traceback" not in done.stderr
     assert not (tmp_path / "m.json").exists() and not (tmp_path / "p.png").exists()
+
+
+def test_guided_on_real_runs_takes_the_annotators_names_from_the_sentence(dataset):
+    done = _cli("segment", dataset / "test" / "subject1_run8.csv", "--method", "guided", "--examples",
+                dataset / "train", "--instruction", "approach forward, then move obj table, then move to rest right",
+                "--format", "json")
+    assert done.returncode == 0, done.stderr
+    segs = json.loads(done.stdout)["segments"]
+    assert [s["label"] for s in segs] == ["approach_forward", "move_obj_table", "move_to_rest_right"]

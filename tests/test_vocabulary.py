@@ -180,3 +180,18 @@ def test_rules_stays_table_one_and_the_message_names_what_it_cannot_produce():
     assert msg == ("rules names only Table I's pull, slide, swing, tilt, twist: it cannot produce nod, reach_out "
                    "(the labels of DIR); --method examples learns them")
     assert vocabulary_message("rules", LABELS, ["pull", NONE], "x") is None
+
+
+def test_the_sentence_model_is_asked_for_and_answered_in_the_users_names():
+    from pickseg.segmenters.llm.instruction import SYSTEM, parse_primitives, schema, system_prompt
+
+    own = ("approach_forward", "move_obj_table", "v1.2")
+    assert system_prompt(LABELS) == SYSTEM  # Table I: the paper's description, unchanged
+    prompt = system_prompt(own)
+    assert "The only primitives are: approach_forward, move_obj_table, v1.2." in prompt and "twist" not in prompt
+    assert schema(own)["properties"]["primitives"]["items"]["enum"] == list(own)
+    assert parse_primitives('{"primitives": ["move_obj_table", "approach_forward"]}', own) == \
+        ["move_obj_table", "approach_forward"]
+    assert parse_primitives('{"primitives": ["twist"]}', own) == []  # not in the vocabulary: not taken
+    assert parse_primitives("First APPROACH_FORWARD, then v1.2. Done.", own) == ["approach_forward", "v1.2"]
+    assert parse_primitives("First Twist, then pull.") == ["twist", "pull"]
