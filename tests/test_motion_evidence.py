@@ -213,3 +213,20 @@ def test_untaught_none_is_what_no_label_explains():
     assert [lab for lab, _, _ in model.decode(again)] == ["reach", "lift"]
     strict = SegmentModel(none_threshold=None).fit(recs)
     assert NONE not in strict.labels_
+
+
+def test_a_rest_takes_the_taught_pause_label_and_none_is_kept_for_the_rest():
+    """Examples whose rests are sometimes labelled idle and sometimes left as gaps: a rest is
+    answered idle (a taught label covers it); with name_pauses=None the more frequent none."""
+    rng = np.random.default_rng(8)
+    recs = []
+    for i in range(8):
+        motion, spans = task(rng)
+        if i % 3 == 0:
+            spans = [Span("idle" if s.label == NONE else s.label, s.start, s.end) for s in spans]
+        recs.append((motion, spans))
+    motion, _ = task(rng)
+    named = [lab for lab, _, _ in SegmentModel().fit(recs).decode(motion)]
+    assert named == ["reach", "idle", "lift", "back"]
+    kept = [lab for lab, _, _ in SegmentModel(name_pauses=None).fit(recs).decode(motion)]
+    assert kept == ["reach", NONE, "lift", "back"]

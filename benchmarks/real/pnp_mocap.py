@@ -199,6 +199,8 @@ def main(argv=None) -> int:
         print(row("pickseg (examples: the other 8 runs)", res))
         print(row("… the same through load_examples + ExamplesSegmenter", user_path_scores(paths)))
         units = "{}/{}".format(*res["labels_units"])
+        kept, _ = loro(runs, lambda: SegmentModel(name_pauses=None))
+        print(row("pickseg, rests left none (name_pauses=None)", kept))
         for name, kw in (("speed minima", {}), ("speed minima + pauses", {"pause_level": 0.08})):
             sc = [score_run(s, minima_rule(m, **kw), m.rate_hz) for _, m, s in runs]
             print(row(f"{name} (baseline)", pool(sc), labels=False))

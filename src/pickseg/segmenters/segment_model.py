@@ -213,6 +213,8 @@ class SegmentModel:
     none_threshold, none_rate: when the examples show no gap, a span is ``none`` where no label
         explains it better than an arbitrary span by ``none_threshold`` (log-likelihood), and
         ``none_rate`` is how often one follows a unit (None: never answer none untaught).
+    name_pauses: a rest decoded as ``none`` takes a taught pause label (``idle``) that explains
+        it within this much log-likelihood of ``none`` (None: keep ``none``).
     frame_search, frame_margin: turns (degrees about the vertical) under which a recording is
         also read, and how much better (log-likelihood per second) a turned reading must
         explain it to be taken.
@@ -234,6 +236,7 @@ class SegmentModel:
     frame_margin: float = 5.0
     none_threshold: float | None = 8.0
     none_rate: float = 0.05
+    name_pauses: float | None = 10.0
     pause_levels: tuple[float, ...] = (0.6, 1.0, 1.6)
     seed: int = 0
     config: FeatureConfig = field(default_factory=FeatureConfig)
@@ -434,15 +437,39 @@ class SegmentModel:
         explains best wins, by at least ``frame_margin`` per second over the frame as recorded.
         """
         segs, best = self._viterbi(motion)
-        self.frame_yaw_ = 0.0
+        self.frame_yaw_, read = 0.0, motion
         margin = self.frame_margin * len(motion) / motion.rate_hz
         for deg in self.frame_search:
             if deg == 0:
                 continue
-            cand, score = self._viterbi(_yawed(motion, deg, self.vertical_))
+            turned = _yawed(motion, deg, self.vertical_)
+            cand, score = self._viterbi(turned)
             if score > best + margin:
-                segs, best, self.frame_yaw_ = cand, score, float(deg)
-        return segs
+                segs, best, self.frame_yaw_, read = cand, score, float(deg), turned
+        if self.name_pauses is not None:
+            segs = self._name_pauses(read, segs)
+        return _merge([(NONE if lab == NONE_MOVING else lab, a, b) for lab, a, b in segs])
+
+    def _name_pauses(self, motion: Motion, segs: list[tuple[str, int, int]]) -> list[tuple[str, int, int]]:
+        """A rest answered ``none`` that a taught pause label (an annotator's ``idle``) explains
+        about as well — within ``name_pauses`` log-likelihood — takes that label: ``none`` is
+        for what no label covers, and the examples named such pauses."""
+        named = [lab for lab in self.pause_labels_ if lab not in (NONE, NONE_MOVING)]
+        if not named or NONE not in self.span_models_:
+            return segs
+        cum, _, _ = self._evidence(motion)
+        cols = self._span_cols()
+        out = []
+        for lab, a, b in segs:
+            if lab == NONE:
+                x = cum.features(np.array([a]), b + 1)[:, cols]
+                score = {k: _sub(self.span_models_[k], cols).logpdf(x)[0] * self.span_weight
+                         + self.span_bias_.get(k, 0.0) for k in [NONE, *named]}
+                best = max(named, key=score.get)
+                if score[best] >= score[NONE] - self.name_pauses:
+                    lab = best
+            out.append((lab, a, b))
+        return out
 
     def _viterbi(self, motion: Motion) -> tuple[list[tuple[str, int, int]], float]:
         m = len(motion)
@@ -514,12 +541,12 @@ class SegmentModel:
         while t > 0:
             d = int(back_d[t, j])
             a = t - d
-            out.append((NONE if labs[j] == NONE_MOVING else labs[j], a, t - 1))
+            out.append((labs[j], a, t - 1))
             if a > 0:
                 j = int(enter_from[a, j])
             t = a
         out.reverse()
-        return _merge(out), float(final.max())
+        return out, float(final.max())
 
     def confidence(self, motion: Motion, segs: Sequence[tuple[str, int, int]]) -> list[float]:
         """Per segment, the share of its span evidence that the chosen label holds (a softmax of
@@ -574,7 +601,7 @@ class SegmentModel:
                        "disabled": list(self.disabled), "angular_weight": self.angular_weight,
                        "pause_levels": list(self.pause_levels), "frame_search": list(self.frame_search),
                        "frame_margin": self.frame_margin, "none_threshold": self.none_threshold,
-                       "none_rate": self.none_rate},
+                       "none_rate": self.none_rate, "name_pauses": self.name_pauses},
         }
 
     @classmethod
