@@ -8,9 +8,14 @@
    default method in a fresh subprocess that reports its wall times and peak RSS
    (``resource.getrusage(RUSAGE_SELF).ru_maxrss``).
 3. Throughput: recordings (the 20 Table II sequences, from raw poses) segmented per second per method.
+4. Whole processes, as a user runs them (start-up, imports, reading the file, the built-in model from
+   its cache, writing the answer): ``pickseg segment`` on one small recording with the default method
+   against ``rules``; on an hour at 500 Hz from .mat and from CSV; on a 200 MB CSV of 1.6 M rows.
+   Wall and CPU seconds and peak resident memory of the process itself (``os.wait4``'s rusage).
 
-    .venv/bin/python benchmarks/speed.py            # about 2 minutes on 2 cores
+    .venv/bin/python benchmarks/speed.py            # about 3 minutes on 2 cores
     .venv/bin/python benchmarks/speed.py --minutes 1 10   # a shorter scaling table
+    .venv/bin/python benchmarks/speed.py --only processes # section 4 alone
 """
 
 from __future__ import annotations
@@ -215,11 +220,104 @@ def bench_throughput(n: int = 20) -> str:
             + markdown(["method", "recordings / s", "ms / recording"], rows) + "\n")
 
 
+WRAP = r"""
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+done = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL)
+wall = time.perf_counter() - t0
+u = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"rc": done.returncode, "wall_s": wall, "cpu_s": u.ru_utime + u.ru_stime,
+                  "peak_mib": u.ru_maxrss / 1024}))
+"""
+
+
+def run_process(cmd: list[str], env: dict | None = None) -> dict:
+    """Wall and CPU seconds and peak RSS (MiB) of one command, measured on that process alone.
+
+    A small Python wrapper starts the command and reports its children's rusage: Linux keeps a
+    process's peak across ``exec`` and a fork starts from its parent's resident set, so the
+    command must be forked from something small, never from this (large) process.
+    """
+    out = subprocess.run([sys.executable, "-c", WRAP, *cmd], capture_output=True, text=True, env=env)
+    lines = out.stdout.strip().splitlines()
+    rep = json.loads(lines[-1]) if lines else {"rc": out.returncode}
+    if out.returncode != 0 or rep.get("rc") != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({rep.get('rc')}): {out.stderr[-500:]}")
+    return {k: rep[k] for k in ("wall_s", "cpu_s", "peak_mib")}
+
+
+def _best(cmd: list[str], repeat: int, env: dict | None = None) -> dict:
+    runs = [run_process(cmd, env) for _ in range(repeat)]
+    return {k: min(r[k] for r in runs) for k in runs[0]}
+
+
+def bench_whole_processes(minutes: float = 60.0, big_csv_rows: int = 1_600_000) -> str:
+    """Section 4: what a user waits for, as whole processes."""
+    import gc
+    import os
+
+    from longrec import long_recording
+
+    from pickseg.synth.dataset import recording_bytes
+
+    pickseg = [sys.executable, "-m", "pickseg", "segment", "--no-progress"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PICKSEG_HOME=f"{tmp}/home", MPLBACKEND="Agg")
+        demo = Path(tmp) / "demo.mat"
+        subprocess.run([sys.executable, "-m", "pickseg", "example", str(demo)], check=True, capture_output=True)
+        cold = run_process(pickseg + [str(demo)], env)  # the first run fits and caches the built-in model
+        one = {m: _best(pickseg + [str(demo), "--method", m], 3, env) for m in ("examples", "rules")}
+        ratio = one["examples"]["wall_s"] / one["rules"]["wall_s"]
+        rows.append(["one 5.6 s recording (.mat), default method, first run (fits and caches the model)",
+                     "", *_fmt(cold), ""])
+        for m in ("examples", "rules"):
+            rows.append([f"one 5.6 s recording (.mat), {m}" + (" (default)" if m == "examples" else ""),
+                         "", *_fmt(one[m]), f"default/rules {ratio:.2f}× (≤ 1.5)" if m == "rules" else ""])
+        rec, _ = long_recording(60.0 * minutes, seed=2)
+        n = len(rec)
+        (Path(tmp) / "hour.mat").write_bytes(recording_bytes(rec, "mat"))
+        (Path(tmp) / "hour.csv").write_bytes(recording_bytes(rec, "csv"))
+        del rec
+        gc.collect()
+        for fmt, goal in (("mat", "≤ 3 s, ≤ 440 MiB"), ("csv", "≤ 8 s, ≤ 880 MiB")):
+            path = Path(tmp) / f"hour.{fmt}"
+            r = _best(pickseg + [str(path)], 2, env)
+            rows.append([f"{minutes:g} min at 500 Hz ({n:,} poses) from .{fmt}, default method",
+                         f"{path.stat().st_size / 1e6:.0f} MB", *_fmt(r), goal])
+            path.unlink()
+        # the 200 MB CSV: the same motion logged with 12 decimals
+        rec, _ = long_recording(big_csv_rows / 500.0 / 0.98, seed=3)
+        rec.t, rec.p, rec.q = rec.t[:big_csv_rows], rec.p[:big_csv_rows], rec.q[:big_csv_rows]
+        big = Path(tmp) / "big.csv"
+        data = np.column_stack([rec.t, rec.p, rec.q])
+        with open(big, "w") as f:
+            f.write("t,px,py,pz,qw,qx,qy,qz\n")
+            np.savetxt(f, data, delimiter=",", fmt="%.12f")
+        del rec, data
+        gc.collect()
+        r = _best(pickseg + [str(big)], 1, env)
+        rows.append([f"a CSV of {big_csv_rows / 1e6:.1f} M rows, default method", f"{big.stat().st_size / 1e6:.0f} MB",
+                     *_fmt(r), "< 1 GB"])
+    return ("### Whole processes: `pickseg segment FILE` as a user runs it\n\n"
+            + markdown(["input", "file", "wall s", "CPU s", "peak RSS MiB", "goal"], rows)
+            + "\n\nwall and CPU time and peak RSS of the process itself (os.wait4); best of 3 (one file), "
+              "2 (an hour) or 1 (200 MB) runs\n")
+
+
+def _fmt(r: dict) -> list[str]:
+    return [f"{r['wall_s']:.2f}", f"{r['cpu_s']:.2f}", f"{r['peak_mib']:.0f}"]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--minutes", type=float, nargs="+", default=[1, 10, 60], help="scaling lengths (default 1 10 60)")
-    ap.add_argument("--skip", nargs="*", default=[], choices=["dense", "scaling", "throughput"])
+    ap.add_argument("--skip", nargs="*", default=[], choices=["dense", "scaling", "throughput", "processes"])
+    ap.add_argument("--only", choices=["dense", "scaling", "throughput", "processes"], default=None,
+                    help="run one section")
     args = ap.parse_args(argv)
+    if args.only:
+        args.skip = [s for s in ("dense", "scaling", "throughput", "processes") if s != args.only]
     if "dense" not in args.skip:
         print(bench_dense(), flush=True)
         print(bench_processes(), flush=True)
@@ -227,6 +325,8 @@ def main(argv: list[str] | None = None) -> int:
         print(bench_scaling(args.minutes), flush=True)
     if "throughput" not in args.skip:
         print(bench_throughput(), flush=True)
+    if "processes" not in args.skip:
+        print(bench_whole_processes(), flush=True)
     return 0
 
 
