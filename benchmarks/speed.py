@@ -301,7 +301,7 @@ def bench_whole_processes(minutes: float = 60.0, big_csv_rows: int = 1_600_000) 
                      *_fmt(r), "< 1 GB"])
     return ("### Whole processes: `pickseg segment FILE` as a user runs it\n\n"
             + markdown(["input", "file", "wall s", "CPU s", "peak RSS MiB", "goal"], rows)
-            + "\n\nwall and CPU time and peak RSS of the process itself (os.wait4); best of 3 (one file), "
+            + "\n\nwall and CPU time and peak RSS of the pickseg process itself (rusage of a small wrapper's child); best of 3 (one file), "
               "2 (an hour) or 1 (200 MB) runs\n")
 
 
