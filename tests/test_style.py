@@ -68,3 +68,29 @@ def test_the_page_loads_the_generated_table(tmp_path):
     assert js.status_code == 200 and "javascript" in js.headers["content-type"]
     assert js.text == style_js() and LABEL_COLORS["twist"] in js.text
     assert "LABEL_COLORS" not in client.get("/static/app.js").text  # no second table in the page
+
+
+def test_a_plot_of_user_labels_uses_the_table(tmp_path):
+    import matplotlib.figure
+    import numpy as np
+
+    from pickseg.plots import plot_motion
+    from pickseg.types import Motion, Segment, Segmentation
+
+    t = np.arange(120) / 20.0
+    m = Motion(t, np.c_[np.sin(t), 0 * t, 0 * t], np.c_[0 * t, np.cos(t), 0 * t], 20.0)
+    seg = Segmentation([Segment("approach_forward", 0, 39), Segment("none", 40, 79), Segment("grasp", 80, 119)],
+                       120, 20.0, "mine")
+    made = []
+    orig = matplotlib.figure.Figure.savefig
+    matplotlib.figure.Figure.savefig = lambda self, *a, **k: (made.append(self), orig(self, *a, **k))[1]
+    try:
+        plot_motion(m, seg, {"mine": seg}, tmp_path / "u.png")
+    finally:
+        matplotlib.figure.Figure.savefig = orig
+    want = label_colors(["approach_forward", "none", "grasp"])
+    from matplotlib.colors import to_hex
+
+    spans = [to_hex(p.get_facecolor()).upper() for ax in made[0].axes for p in ax.patches]
+    assert {want["approach_forward"], want["none"], want["grasp"]} <= set(spans)
+    assert want["none"] == LABEL_COLORS["none"]
