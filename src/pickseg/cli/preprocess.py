@@ -63,5 +63,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.flush()
     else:
         out = write_velocity_csv(args.output, motion)
-        print(f"wrote {out}: {len(motion)} samples at {motion.rate_hz:g} Hz", file=sys.stderr)
+        from .common import info
+
+        info(f"wrote {out}: {len(motion)} samples at {motion.rate_hz:g} Hz")
     return 0
