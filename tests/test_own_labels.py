@@ -152,4 +152,6 @@ def test_guided_on_real_runs_takes_the_annotators_names_from_the_sentence(datase
                 "--format", "json")
     assert done.returncode == 0, done.stderr
     segs = json.loads(done.stdout)["segments"]
-    assert [s["label"] for s in segs] == ["approach_forward", "move_obj_table", "move_to_rest_right"]
+    # pauses (none, or the taught idle) may sit between the instructed units and after them
+    units = [s["label"] for s in segs if s["label"] not in ("none", "idle")]
+    assert units == ["approach_forward", "move_obj_table", "move_to_rest_right"]

@@ -99,3 +99,18 @@ def test_segment_command_learns_from_a_folder_of_whole_sequences(tmp_path):
     assert all(a["end"] + 1 == b["start"] for a, b in zip(segs, segs[1:]))
     assert [s["label"] for s in segs if s["label"] not in (NONE, "idle")][0] == "approach_forward"
     assert all(0.0 <= s["confidence"] <= 1.0 for s in segs)
+
+
+def test_guided_aligns_a_run_to_the_annotators_order_and_says_when_it_does_not_fit(folds):
+    from pickseg.segmenters.guided import GuidedSegmenter
+
+    seg, free, truth = folds[0]
+    motion = load_motion(RUNS[1])
+    guided = GuidedSegmenter(sequence=TASK, base=seg).fit()
+    pred = guided.predict(motion)
+    assert [lab for lab in pred.labels if lab not in (NONE, "idle")] == TASK
+    assert guided.contradiction_ is None and pred.to_text() == free.to_text()
+    wrong = GuidedSegmenter(sequence=["approach_forward", "move_obj_shelf"], base=seg).fit()
+    out = wrong.predict(motion)
+    assert [lab for lab in out.labels if lab not in (NONE, "idle")] == ["approach_forward", "move_obj_shelf"]
+    assert wrong.contradiction_ is not None and "contradict" in out.notes[0]

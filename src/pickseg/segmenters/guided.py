@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import PicksegError
-from ..types import LABELS, Motion, Segment, Segmentation
+from ..types import LABELS, NONE, Motion, Segment, Segmentation
 from .base import Example, Segmenter
 from .decode import decode_free, decode_sequence, runs
 from .examples import ExamplesSegmenter
@@ -101,6 +101,8 @@ class GuidedSegmenter(Segmenter):
         base = self.base_
         wanted = list(sequence) if sequence is not None else self.sequence_
         self._check_known(wanted)
+        if getattr(base, "segment_model_", None) is not None:
+            return self._predict_units(motion, wanted)
         names = base.vocabulary_
         post, f = base.posterior(motion)
         weight = f.activity
@@ -127,18 +129,38 @@ class GuidedSegmenter(Segmenter):
         gap = free_ll - guided_total
         self.last_gap_ = gap
         free_labels = [names[c] for c, _, _ in runs(free)]
-        duration = len(motion) / motion.rate_hz
-        if gap > self.contradiction_per_s * duration and free_labels != wanted:
-            free_seg = base.predict(motion)
+        contradicts = gap > self.contradiction_per_s * len(motion) / motion.rate_hz and free_labels != wanted
+        return self._say_contradiction(result, wanted, base.predict(motion) if contradicts else None, gap)
+
+    def _say_contradiction(self, result: Segmentation, wanted: list[str], free_seg: Segmentation | None,
+                           gap: float) -> Segmentation:
+        """Note on ``result`` that the free answer ``free_seg`` (None: no contradiction) is far
+        more likely than the instructed one."""
+        self.contradiction_ = free_seg
+        if free_seg is not None:
             result.notes.append(
                 f"the data contradict the instruction: it asks for {', '.join(wanted)}, but the "
                 f"recording looks like {', '.join(free_seg.labels)} (free segmentation: {free_seg.to_text()}; "
                 f"log-likelihood gap {gap:.1f})"
             )
-            self.contradiction_ = free_seg
-        else:
-            self.contradiction_ = None
         return result
+
+    def _predict_units(self, motion: Motion, wanted: list[str]) -> Segmentation:
+        """A user's own vocabulary: the segment model aligned to the instructed order (pauses
+        allowed between units), and compared with its free answer as above."""
+        model = self.base_.segment_model_
+        segs = model.decode(motion, wanted)
+        guided_total = model.score_
+        result = Segmentation(
+            [Segment(lab, a, b, round(c, 4)) for (lab, a, b), c in zip(segs, model.confidence(motion, segs))],
+            n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name, recording=motion.name,
+        )
+        free_seg = self.base_.predict(motion)
+        self.last_gap_ = gap = model.score_ - guided_total
+        pauses = set(model.pause_labels_) | {NONE}
+        free_units = [lab for lab in free_seg.labels if lab not in pauses or lab in wanted]
+        contradicts = gap > self.contradiction_per_s * len(motion) / motion.rate_hz and free_units != wanted
+        return self._say_contradiction(result, wanted, free_seg if contradicts else None, gap)
 
 
 def _resplit_repeats(motion: Motion, segs: list[tuple[int, int, int]], min_len: int) -> list[tuple[int, int, int]]:

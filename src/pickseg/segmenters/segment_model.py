@@ -429,23 +429,28 @@ class SegmentModel:
             out += [(p, c) for c in range(len(self.moves_) + 1)]
         return out
 
-    def decode(self, motion: Motion) -> list[tuple[str, int, int]]:
+    def decode(self, motion: Motion, sequence: Sequence[str] | None = None) -> list[tuple[str, int, int]]:
         """The most likely segmentation: (label, start, end inclusive) covering every frame.
 
         With ``frame_search``, the recording is also read turned about the vertical by each of
         those angles (another lab, a person facing elsewhere) and the reading that the model
         explains best wins, by at least ``frame_margin`` per second over the frame as recorded.
         """
-        segs, best = self._viterbi(motion)
+        if sequence is not None:
+            unknown = [lab for lab in sequence if lab not in self.labels_ or lab == NONE_MOVING]
+            if unknown or not sequence:
+                raise ValueError(f"cannot align to {', '.join(unknown) or 'an empty sequence'}")
+        segs, best = self._viterbi(motion, sequence)
         self.frame_yaw_, read = 0.0, motion
         margin = self.frame_margin * len(motion) / motion.rate_hz
         for deg in self.frame_search:
             if deg == 0:
                 continue
             turned = _yawed(motion, deg, self.vertical_)
-            cand, score = self._viterbi(turned)
+            cand, score = self._viterbi(turned, sequence)
             if score > best + margin:
                 segs, best, self.frame_yaw_, read = cand, score, float(deg), turned
+        self.score_ = best
         if self.name_pauses is not None:
             segs = self._name_pauses(read, segs)
         return _merge([(NONE if lab == NONE_MOVING else lab, a, b) for lab, a, b in segs])
@@ -471,18 +476,14 @@ class SegmentModel:
             out.append((lab, a, b))
         return out
 
-    def _viterbi(self, motion: Motion) -> tuple[list[tuple[str, int, int]], float]:
-        m = len(motion)
-        cum, cutf, ev = self._evidence(motion)
-        allowed = self.candidates(ev)
+    def _chain(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """States (their labels), transitions, start and end scores of the learned order."""
         states = self._states()
         S = len(states)
         labs = [lab for lab, _ in states]
         ctxs = np.array([c for _, c in states])
         is_pause = np.array([lab in self._pause for lab in labs])
         nmov = len(self.moves_)
-        rate = motion.rate_hz
-        # transition matrix between states (the cut score is added per frame)
         A = np.full((S, S), NEG)
         for i, (li, ci) in enumerate(states):
             for j, (lj, cj) in enumerate(states):
@@ -493,15 +494,59 @@ class SegmentModel:
                     A[i, j] = v
                 elif not is_pause[i] and cj == ci:
                     A[i, j] = self.log_P_[ci, self.pause_labels_.index(lj)]
-        A *= self.transition_weight
         start = np.full(S, NEG)
         for j, (lj, cj) in enumerate(states):
             if not is_pause[j]:
                 start[j] = self.log_T_[0, self.moves_.index(lj)] + self.log_P_[0, -1]
             elif cj == 0:
                 start[j] = self.log_P_[0, self.pause_labels_.index(lj)]
-        start *= self.transition_weight
-        end = np.array([self.log_T_[c, nmov] for c in ctxs]) * self.transition_weight
+        end = np.array([self.log_T_[c, nmov] for c in ctxs])
+        w = self.transition_weight
+        return labs, A * w, start * w, end * w
+
+    def _sequence_chain(self, sequence: Sequence[str]) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """States of a given order of labels, each used once, with a pause allowed between two
+        (and before the first, after the last), as often as the examples pause there."""
+        n = len(sequence)
+        pauses = [p for p in self.pause_labels_ if p not in sequence]
+        labs = list(sequence) + [p for _ in range(n + 1) for p in pauses]
+        S = len(labs)
+        pause_at = lambda k, p: n + k * len(pauses) + pauses.index(p)  # noqa: E731  k: after position k−1
+
+        def ctx(lab: str | None) -> int:
+            return 0 if lab is None or lab not in self.moves_ else 1 + self.moves_.index(lab)
+
+        def p_log(k: int, p: str | None) -> float:  # a pause p (None: no pause) after position k−1
+            row = self.log_P_[ctx(sequence[k - 1] if k > 0 else None)]
+            return float(row[-1] if p is None else row[self.pause_labels_.index(p)])
+
+        A = np.full((S, S), NEG)
+        start, end = np.full(S, NEG), np.full(S, NEG)
+        start[0] = p_log(0, None)
+        end[n - 1] = 0.0
+        for p in pauses:
+            start[pause_at(0, p)] = p_log(0, p)
+            end[pause_at(n, p)] = 0.0
+        for k in range(1, n + 1):
+            for p in pauses:
+                A[k - 1, pause_at(k, p)] = p_log(k, p)
+                if k < n:
+                    A[pause_at(k, p), k] = 0.0
+            if k < n:
+                A[k - 1, k] = p_log(k, None)
+        for p in pauses:
+            A[pause_at(0, p), 0] = 0.0
+        w = self.transition_weight
+        return labs, A * w, start * w, end * w
+
+    def _viterbi(self, motion: Motion, sequence: Sequence[str] | None = None) -> tuple[list[tuple[str, int, int]], float]:
+        m = len(motion)
+        cum, cutf, ev = self._evidence(motion)
+        allowed = self.candidates(ev)
+        labs, A, start, end = self._chain() if sequence is None else self._sequence_chain(sequence)
+        S = len(labs)
+        is_pause = np.array([lab in self._pause for lab in labs])
+        rate = motion.rate_hz
         # cut score per frame and type, and which type each state pair is
         cut = self._cut_scores(cutf)  # (M, 4)
         ctype = (2 * is_pause[:, None] + is_pause[None, :]).astype(int)  # move-move 0 … pause-pause 3
@@ -515,7 +560,6 @@ class SegmentModel:
         G = np.full((m + 1, S), NEG)  # best score of entering state j with a segment starting at t
         G[0] = start
         back_d = np.zeros((m + 1, S), dtype=np.int64)
-        back_i = np.full((m + 1, S), -1, dtype=np.int64)
         enter_from = np.full((m + 1, S), -1, dtype=np.int64)
         bg = self.bg_span_
         bias = np.array([self.span_bias_.get(lab, 0.0) for lab in self.labels_])
