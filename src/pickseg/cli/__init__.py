@@ -75,7 +75,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args) or 0)
+        status = int(args._run(args) or 0)
+        sys.stdout.flush()  # inside the handlers: a full disk or /dev/full is reported, not ignored
+        return status
     except PicksegError as exc:
         print(f"pickseg: error: {exc}", file=sys.stderr)
         return 2
@@ -83,7 +85,25 @@ def main(argv: list[str] | None = None) -> int:
         print("pickseg: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        _silence_stdout()
         return 0
+    except OSError as exc:  # the system refused a write or a read: one line, never a traceback
+        if exc.filename is None:
+            _silence_stdout()
+        where = exc.filename if exc.filename is not None else "<stdout>"
+        print(f"pickseg: error: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail a second time."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -47,15 +47,13 @@ def add_parser(sub, name, help_text):
 
 def read_segmentation(path: Path, n_samples: int, rate_hz: float):
     """A segmentation JSON (docs/formats.md, Output), checked against the motion it is drawn over."""
-    import json
-
     from ..errors import PicksegError
+    from ..io.jsonsafe import load_file
     from ..types import Segmentation
 
+    doc = load_file(path, "segmentation JSON")
     try:
-        seg = Segmentation.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
-    except OSError as exc:
-        raise PicksegError(path, f"cannot read ({exc.strerror or exc})") from None
+        seg = Segmentation.from_dict(doc)
     except (ValueError, KeyError, TypeError, AttributeError) as exc:
         raise PicksegError(path, f"not a segmentation JSON (docs/formats.md, Output): {exc}") from None
     if seg.n_samples != n_samples or abs(seg.rate_hz - rate_hz) > 1e-9:

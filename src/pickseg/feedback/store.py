@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PicksegError
+from ..io.jsonsafe import loads
 from ..io.sqlite import open_sqlite, pickseg_home
 from ..segmenters.base import Example
 from ..types import Motion, Segmentation
@@ -123,6 +124,6 @@ class FeedbackStore:
 def _correction(row) -> Correction:
     id_, created, recording, rate_hz, blob, correct, answer, approach = row
     velocity = np.load(io.BytesIO(blob), allow_pickle=False)
-    d = json.loads(correct)
+    d = loads(correct)
     seg = Segmentation.from_dict(d)
     return Correction(recording, velocity, rate_hz, seg, answer, approach, created, id_)

@@ -40,6 +40,27 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     return path
 
 
+def ensure_dir(path: str | Path, option: str = "--out") -> Path:
+    """Create the output folder ``path`` (with parents) or refuse in one line why it cannot be.
+
+    Checked before any work starts, so a file in the way, a read-only file system or a
+    pseudo-file system (/proc, /dev) is reported at once rather than after the first result.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise PicksegError(path, f"{option} must be a directory, and this is a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        if isinstance(exc, (FileExistsError, NotADirectoryError)):
+            why = "a file is in the way of this folder"
+        raise PicksegError(path, f"cannot create the {option} folder ({why})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise PicksegError(path, f"cannot write into the {option} folder (permission denied or read-only)")
+    return path
+
+
 def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
     """Write ``text`` to ``path`` atomically (UTF-8, newlines as given)."""
     return atomic_write_bytes(path, text.encode(encoding))

@@ -15,6 +15,7 @@ from pathlib import Path
 from ..errors import PicksegError
 from ..types import Segmentation, check_label
 from .atomic import atomic_write_text
+from .jsonsafe import load_file
 
 SUFFIX = ".labels.json"
 OVERLAP_TOLERANCE_S = 1e-6
@@ -37,16 +38,7 @@ def read_label_spans(path: str | Path) -> list[tuple[str, float, float]] | None:
     side = labels_path(path)
     if not side.exists():
         return None
-    if side.is_dir():
-        raise PicksegError(side, "is a directory, not a labels file")
-    try:
-        doc = json.loads(side.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise PicksegError(side, f"cannot read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError:
-        raise PicksegError(side, "not a text JSON file") from None
-    except json.JSONDecodeError as exc:
-        raise PicksegError(side, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})") from None
+    doc = load_file(side, "labels file")
     if not isinstance(doc, dict) or not isinstance(doc.get("segments"), list):
         raise PicksegError(side, 'expected {"segments": [{"label", "start_s", "end_s"}, …]}')
     if not doc["segments"]:

@@ -31,11 +31,26 @@ def check_readable(path: str | Path) -> Path:
         if is_bag(path):
             return path
         raise PicksegError(path, "is a directory, not a recording (a ROS 2 bag folder holds metadata.yaml)")
+    kind = not_regular(path)
+    if kind:
+        raise PicksegError(path, f"is {kind}, not a regular file; save the recording to a file first")
     if not os.access(path, os.R_OK):
         raise PicksegError(path, "cannot read (permission denied)")
     if path.stat().st_size == 0:
         raise PicksegError(path, "is empty (0 bytes)")
     return path
+
+
+def not_regular(path: Path) -> str:
+    """What ``path`` is when it is not a regular file ("a FIFO (named pipe)", ...), else ""."""
+    import stat
+
+    mode = path.stat().st_mode
+    for test, name in ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISSOCK, "a socket"),
+                       (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device")):
+        if test(mode):
+            return name
+    return "" if stat.S_ISREG(mode) else "not a regular file"
 
 
 def load_recording(path: str | Path, topic: str | None = None, frames=None) -> Recording:

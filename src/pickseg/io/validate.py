@@ -94,6 +94,7 @@ def build_recording(path: Path | None, t: np.ndarray, x: np.ndarray, repairs: li
     else:  # the common case: one new (N, 7) array, p and q views of it (preprocess smooths that array as it is)
         pose = _unit_continuous_poses(path, x, repairs)
         p, q = pose[:, :3], pose[:, 3:]
+    _check_distinct_stamps(path, t)
     t, p, q, bad_x = _merge_duplicate_stamps(t, p, q, bad_x, repairs)
     if np.any(bad_x):
         good = ~bad_x
@@ -165,6 +166,19 @@ def _check_time_order(path: Path | None, t: np.ndarray, orig_index: np.ndarray) 
         i = int(back[0]) + 1
         raise PicksegError(
             path, f"time goes backwards at sample {orig_index[i]} ({t[i]:.6g} s after {t[i - 1]:.6g} s)")
+
+
+def _check_distinct_stamps(path: Path | None, t: np.ndarray) -> None:
+    """Duplicate stamps are merged; so many that too few instants remain is a broken clock."""
+    if len(t) < MIN_SAMPLES:
+        return
+    distinct = 1 + int(np.count_nonzero(np.diff(t)))  # t is sorted here
+    if distinct == 1:
+        raise PicksegError(path, f"all {len(t)} samples have the same time stamp ({t[0]:.6g} s): "
+                                 "t must increase")
+    if distinct < MIN_SAMPLES:
+        raise PicksegError(path, f"only {distinct} distinct time stamps among {len(t)} samples: "
+                                 "t must increase")
 
 
 def _unit_continuous_quaternions(path: Path | None, q: np.ndarray, bad: np.ndarray, repairs: list[str]) -> np.ndarray:

@@ -104,10 +104,14 @@ def _read_frame_file(spec: str) -> tuple[np.ndarray, np.ndarray]:
         raise PicksegError(spec, "not a UTF-8 text file") from None
     except OSError as exc:
         raise PicksegError(spec, f"cannot read ({(exc.strerror or str(exc)).lower()})") from None
+    from ..io.jsonsafe import loads
+
     try:
-        data = json.loads(text)
+        data = loads(text)
     except json.JSONDecodeError as exc:
         raise PicksegError(spec, f"not JSON: {exc.msg.lower()} at line {exc.lineno} column {exc.colno}") from None
+    except ValueError as exc:  # beyond the limits JSON is read with (depth, number length)
+        raise PicksegError(spec, f"not a frame file: {exc}") from None
     if not isinstance(data, dict):
         raise PicksegError(spec, 'must be a JSON object like {"origin": [x, y, z], "quat": [w, x, y, z]}')
     origin = (_numbers(spec, data, "origin", (3,), "3 finite numbers (metres)")

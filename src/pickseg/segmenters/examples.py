@@ -237,12 +237,14 @@ class ExamplesSegmenter(FrameSegmenter):
 
     @classmethod
     def load(cls, path: str | Path) -> "ExamplesSegmenter":
+        from ..io.jsonsafe import load_file
+
         try:
-            doc = json.loads(Path(path).read_text())
-        except FileNotFoundError:
-            raise PicksegError(path, "no such file") from None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise PicksegError(path, f"not a pickseg model ({exc.__class__.__name__})") from None
+            doc = load_file(path, "pickseg model")
+        except PicksegError as exc:
+            if exc.message == "no such file":
+                raise
+            raise PicksegError(path, f"not a pickseg model ({exc.message})") from None
         if not isinstance(doc, dict) or doc.get("format") != MODEL_FORMAT:
             raise PicksegError(path, f"not a pickseg model (expected format {MODEL_FORMAT})")
         try:
