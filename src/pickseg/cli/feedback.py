@@ -99,7 +99,7 @@ def _add(args) -> int:
     if args.correct is not None:
         labels = _known_labels(args.recording)
         try:
-            segments, repairs = repair(parse_reply(args.correct, labels), n, labels)
+            segments, repairs = repair(parse_reply(args.correct, labels), n, labels, allow_drop=False)
         except ReplyError as exc:
             raise PicksegError(args.recording, f"--correct: {exc}") from None
         for r in repairs:

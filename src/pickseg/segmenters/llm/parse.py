@@ -12,6 +12,7 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
+from ...io.jsonsafe import JSONLimitError, check_limits
 from ...types import LABELS
 
 
@@ -66,7 +67,7 @@ _JSON_ITEM = re.compile(r'\{\s*"label"\s*:\s*"([^"]*)"\s*,\s*"start"' + _NUM + r
 _JSON_ITEM_RANGE_FIRST = re.compile(  # the order our schema asks for
     r'\{\s*"start"' + _NUM + r'\s*,\s*"end"' + _NUM + r'\s*,\s*"label"\s*:\s*"([^"]*)"')
 _DASH = r"(?:\u2013|\u2014|\u2012|\u2212|-|to)"
-_RANGE = rf"[\s:]*(\(\s*)?(indices|index|idx)?\s*:?\s*(\d+)\s*{_DASH}\s*(\d+)"
+_RANGE = rf"[\s:]*(\(\s*)?(indices|index|idx)?\s*:?\s*(-?\d+)\s*{_DASH}\s*(-?\d+)"
 _TEXT = re.compile(rf"\b([A-Za-z]+)\b{_RANGE}", re.IGNORECASE)
 # a user's own labels (pickseg.types.check_label): digits, '_', '-' and inner '.' too
 _TEXT_ANY = re.compile(rf"(?<![\w\-.])([^\W_][\w\-]*(?:\.[\w\-]+)*){_RANGE}", re.IGNORECASE)
@@ -79,6 +80,10 @@ def parse_reply(text: str, vocabulary: Sequence[str] = LABELS) -> list[RawSegmen
     """
     if not text or not text.strip():
         raise ReplyError("the reply is empty")
+    try:  # json and int() recurse / go quadratic on such input: refuse before parsing
+        check_limits(text.encode("utf-8", "replace"))
+    except JSONLimitError as exc:
+        raise ReplyError(f"the reply {exc}") from None
     cleaned = _FENCE.sub(" ", text).replace("*", "").replace("`", "")
     found = _from_json(cleaned)
     if found is None:

@@ -1,6 +1,6 @@
 """Turn a model's triples into a contiguous segmentation, repairing only what is unambiguous.
 
-Indices past the end are clipped, unsorted segments sorted, gaps closed by extending the
+Indices past the end are clipped (a negative start to 0), unsorted segments sorted, gaps closed by extending the
 earlier segment, overlaps resolved in favour of the earlier one, and empty or swallowed
 segments dropped; each repair is reported in words. A label outside the vocabulary, or nothing
 left at all, is not guessable: :class:`~.parse.ReplyError`, so the caller can ask again.
@@ -15,11 +15,35 @@ from ...types import LABELS, Segment
 from .parse import RawSegment, ReplyError
 
 
-def repair(raw: list[RawSegment], n_samples: int,
-           vocabulary: Sequence[str] = LABELS) -> tuple[list[Segment], list[str]]:
+MAX_REPAIR_LINES = 12  # a reply of thousands of broken segments is summed up, not listed
+
+
+def cap_lines(lines: list[str], limit: int = MAX_REPAIR_LINES) -> list[str]:
+    """The first ``limit`` lines, then "… and N more" for the rest."""
+    if len(lines) <= limit:
+        return list(lines)
+    return list(lines[:limit]) + [f"… and {len(lines) - limit} more"]
+
+
+def _swap_fits(raw: list[RawSegment], i: int) -> bool:
+    """A reversed range may be swapped when the swapped range lies between its written neighbours."""
+    lo, hi = raw[i].end, raw[i].start
+    before = raw[i - 1] if i > 0 else None
+    after = raw[i + 1] if i + 1 < len(raw) else None
+    return ((before is None or max(before.start, before.end) < lo)
+            and (after is None or hi < min(after.start, after.end)))
+
+
+def repair(raw: list[RawSegment], n_samples: int, vocabulary: Sequence[str] = LABELS, *,
+           allow_drop: bool = True) -> tuple[list[Segment], list[str]]:
     """Contiguous segments covering ``0 … n_samples-1`` and the list of repairs made.
 
     Labels must be in ``vocabulary`` (compared lower-cased, answered in its own spelling).
+    A negative start is clipped to 0 and a reversed range swapped only when the swap fits
+    between its neighbours; a segment wholly before 0, or a reversed range that would overlap,
+    is refused rather than guessed. ``allow_drop=False`` (a person's correction) also refuses
+    what would otherwise be dropped (a segment past the end, or inside another): nothing a
+    person typed disappears silently.
     """
     if n_samples <= 0:
         raise ReplyError("the series is empty")
@@ -34,12 +58,19 @@ def repair(raw: list[RawSegment], n_samples: int,
     last = n_samples - 1
     repairs: list[str] = []
     spans: list[list] = []
-    for r in raw:
+    for i, r in enumerate(raw):
         a, b = r.start, r.end
         if b < a:
+            if not _swap_fits(raw, i):
+                raise ReplyError(f"{r.label} ({a}–{b}) ends before it starts, and its swapped range "
+                                 "would overlap the segments around it")
             repairs.append(f"swapped reversed range of {r.label} ({a}–{b})")
             a, b = b, a
+        if b < 0:
+            raise ReplyError(f"{r.label} ({r.start}–{r.end}) lies wholly before index 0")
         if a > last:
+            if not allow_drop:
+                raise ReplyError(f"{r.label} ({a}–{b}) starts past the last index {last}")
             repairs.append(f"dropped {r.label} ({a}–{b}): starts past the last index {last}")
             continue
         if b > last or a < 0:
@@ -56,6 +87,8 @@ def repair(raw: list[RawSegment], n_samples: int,
         if out:
             prev = out[-1]
             if b <= prev[2]:
+                if not allow_drop:
+                    raise ReplyError(f"{label} ({a}–{b}) lies inside {prev[0]} ({prev[1]}–{prev[2]})")
                 repairs.append(f"dropped {label} ({a}–{b}): inside {prev[0]} ({prev[1]}–{prev[2]})")
                 continue
             if a <= prev[2]:
@@ -71,4 +104,4 @@ def repair(raw: list[RawSegment], n_samples: int,
     if out[-1][2] < last:
         repairs.append(f"extended {out[-1][0]} to the last index {last} (was {out[-1][2]})")
         out[-1][2] = last
-    return [Segment(label, a, b) for label, a, b in out], repairs
+    return [Segment(label, a, b) for label, a, b in out], cap_lines(repairs)

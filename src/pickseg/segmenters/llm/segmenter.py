@@ -120,8 +120,8 @@ class LLMSegmenter(Segmenter):
             try:
                 segments, repairs = repair(parse_reply(reply.text, builder.answer_labels), len(motion),
                                            builder.answer_labels)
-            except ReplyError as exc:
-                error = exc
+            except ValueError as exc:  # a ReplyError, or a triple no segment can hold: ask again
+                error = exc if isinstance(exc, ReplyError) else ReplyError(str(exc))
                 self._log().set_repairs(reply.call_id, [], error=f"invalid answer: {exc}")
                 if attempt == 0:
                     with self._lock:

@@ -14,6 +14,7 @@ import time
 
 from ....errors import PicksegError
 from .base import Backend, Completion
+from .bounded import MAX_REPLY_BYTES, BoundedTransport, DeadlineExceeded, ReplyTooLarge, within
 
 # context windows of models people name most; anything else defaults to 8192 (override it)
 _KNOWN_CONTEXT = {
@@ -22,6 +23,10 @@ _KNOWN_CONTEXT = {
     "o4-mini": 200_000,
 }
 PLACEHOLDER_KEY = "sk-no-key-required"
+# A server that lets a request time out seldom answers the next: a timed-out request is tried
+# at most twice, so with the defaults (--llm-timeout 60) a hung server is given up after
+# 2 × 60 s plus one back-off of 1 s. HTTP 429/5xx and refused connections get --llm-retries.
+MAX_TIMEOUT_RETRIES = 1
 
 
 def retry_after_seconds(headers) -> float | None:
@@ -76,6 +81,7 @@ class OpenAIBackend(Backend):
         self, model: str, base_url: str | None = None, api_key: str | None = None,
         timeout: float = 60.0, max_retries: int = 4, backoff_s: float = 1.0,
         max_backoff_s: float = 30.0, context_window: int | None = None,
+        max_reply_bytes: int = MAX_REPLY_BYTES,
     ) -> None:
         if not model:
             raise PicksegError(None, "--llm openai:MODEL needs a model name, e.g. openai:gpt-4-turbo")
@@ -84,7 +90,8 @@ class OpenAIBackend(Backend):
         self.key_source = "argument" if api_key else ("OPENAI_API_KEY" if os.environ.get("OPENAI_API_KEY")
                                                      else None)
         self.api_key = api_key or os.environ.get("OPENAI_API_KEY") or PLACEHOLDER_KEY
-        self.timeout = float(timeout)
+        self.timeout = float(timeout)  # the whole exchange: connect, wait and read the reply
+        self.max_reply_bytes = int(max_reply_bytes)
         self.max_retries = int(max_retries)
         self.backoff_s = float(backoff_s)
         self.max_backoff_s = float(max_backoff_s)
@@ -106,8 +113,13 @@ class OpenAIBackend(Backend):
         if self._client is None:
             import openai
 
+            import httpx
+
+            # no redirects: a key is only ever sent to the base URL itself
+            http = httpx.Client(transport=BoundedTransport(self.timeout, self.max_reply_bytes),
+                                timeout=self.timeout, follow_redirects=False)
             self._client = openai.OpenAI(api_key=self.api_key, base_url=self.base_url,
-                                         timeout=self.timeout, max_retries=0)
+                                         timeout=self.timeout, max_retries=0, http_client=http)
         return self._client
 
     def _request(self, messages, schema, max_tokens, temperature, seed) -> dict:
@@ -123,13 +135,23 @@ class OpenAIBackend(Backend):
     def complete(self, messages, *, schema=None, max_tokens=512, temperature=0.0, seed=0):
         import openai
 
-        attempt = 0
+        attempt, timeouts = 0, 0
         while True:
             kwargs = self._request(messages, schema, max_tokens, temperature, seed)
             t0 = time.perf_counter()
             try:
-                resp = self._get_client().chat.completions.create(**kwargs)
+                client = self._get_client()
+                resp = within(self.timeout, lambda: client.chat.completions.create(**kwargs))
                 return self._completion(resp, time.perf_counter() - t0, kwargs)
+            except DeadlineExceeded:
+                timeouts += 1
+                if timeouts > MAX_TIMEOUT_RETRIES or attempt >= self.max_retries:
+                    raise PicksegError(self.where, f"the request timed out: no complete reply within "
+                                       f"--llm-timeout {self.timeout:g} s, after {attempt + 1} attempt(s) "
+                                       "(raise --llm-timeout for a slow model)") from None
+                time.sleep(min(self.backoff_s * 2 ** attempt, self.max_backoff_s))
+                attempt += 1
+                continue
             except openai.AuthenticationError as exc:
                 hint = (f"the key in {self.key_source} was refused" if self.key_source
                         else "no key was sent: set OPENAI_API_KEY")
@@ -148,9 +170,13 @@ class OpenAIBackend(Backend):
                 status = getattr(exc, "status_code", None)
                 if status is not None and self._drop_refused(exc, kwargs):
                     continue  # asked again at once with less; not a retry
+                if isinstance(exc.__cause__, ReplyTooLarge):
+                    raise PicksegError(self.where, f"{exc.__cause__} (cut there; is this a chat server?)") from None
+                timed_out = isinstance(exc, openai.APITimeoutError)
+                timeouts += timed_out
                 transient = status is None or status == 429 or status >= 500 or status == 408
-                if not transient or attempt >= self.max_retries:
-                    raise PicksegError(self.where, _failure(exc, attempt + 1)) from None
+                if not transient or attempt >= self.max_retries or timeouts > MAX_TIMEOUT_RETRIES:
+                    raise PicksegError(self.where, _failure(exc, attempt + 1, self.timeout)) from None
                 response = getattr(exc, "response", None)
                 wait = retry_after_seconds(getattr(response, "headers", None))
                 if wait is None:
@@ -211,13 +237,14 @@ def _detail(exc) -> str:
     return text if len(text) <= 200 else text[:199] + "…"
 
 
-def _failure(exc, attempts: int) -> str:
+def _failure(exc, attempts: int, timeout: float = 0.0) -> str:
     """One line saying what went wrong, how often it was tried, and what to check."""
     import openai
 
     tried = f"after {attempts} attempt(s)"
     if isinstance(exc, openai.APITimeoutError):
-        return f"the request timed out {tried} (raise --llm-timeout for a slow model)"
+        limit = f" of {timeout:g} s each" if timeout else ""
+        return f"the request timed out {tried}{limit} (raise --llm-timeout for a slow model)"
     if isinstance(exc, openai.APIConnectionError):
         cause = exc.__cause__ or exc.__context__
         why = " (connection refused)" if "refused" in str(cause).lower() else ""
