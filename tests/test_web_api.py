@@ -309,11 +309,13 @@ class _FakeChat:
         self.httpd.shutdown()
 
 
-def test_llm_rerun_keeps_its_log_inside_dir(client, data, tmp_path, monkeypatch):
+def test_llm_rerun_keeps_its_log_inside_dir(data, tmp_path, monkeypatch):
     home = tmp_path / "home"
     monkeypatch.setenv("PICKSEG_HOME", str(home))
     monkeypatch.setenv("OPENAI_API_KEY", "sk-test")
     fake = _FakeChat("twist (Index 0–37), pull (Index 38–89)")
+    # the page may name only a chat server the operator started it with
+    client = TestClient(create_app(data, max_body=10_000, llm_base_urls=[fake.url]), base_url="http://127.0.0.1")
     try:
         r = client.post("/api/segment", json={"path": "test/seq_01.mat", "method": "llm", "params": {
             "approach": "A", "llm": "openai:fake", "base_url": fake.url}})

@@ -18,6 +18,10 @@ correction goes to the feedback store (DIR/.pickseg/feedback.sqlite3 unless --st
 examples and llm feedback methods learn from it. Re-run any method, compare two side by side,
 and run the dataset's Table II-style evaluation with its box plot.
 
+The llm method sends the server's OPENAI_API_KEY only to OPENAI_BASE_URL (or api.openai.com)
+and to the --llm-base-url addresses given here; a base URL the page names is refused unless
+it is one of them.
+
 Only sidecars and the feedback store (and the llm method's call log in DIR/.pickseg) are
 written; paths are confined to DIR. It listens on 127.0.0.1 only unless --host says otherwise.
 
@@ -37,6 +41,10 @@ def add_parser(sub, name, help_text):
     p.add_argument("--host", default="127.0.0.1",
                    help="address to listen on (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=int, default=8765, help="port (default 8765; 0 picks a free one)")
+    p.add_argument("--llm-base-url", action="append", default=[], metavar="URL",
+                   help="a chat server (OpenAI-compatible, e.g. http://127.0.0.1:8080/v1) the page may "
+                        "send llm requests to, with this server's OPENAI_API_KEY; repeat for several. "
+                        "The page can name no other address")
     p.add_argument("--store", type=Path, default=None, metavar="PATH",
                    help="feedback store the page adds corrections to (default DIR/.pickseg/feedback.sqlite3)")
     add_input_args(p)
@@ -57,7 +65,7 @@ def run(args) -> int:
     if not root.is_dir():
         raise PicksegError(root, "not a directory")
     app = create_app(root, host=args.host, feedback_path=args.store, input=args.input, rate_hz=args.rate,
-                     sigma_s=args.sigma, frame=args.frame)
+                     sigma_s=args.sigma, frame=args.frame, llm_base_urls=_base_urls(args.llm_base_url))
     if not _is_loopback(args.host):
         from .common import warn
 
@@ -76,6 +84,13 @@ def run(args) -> int:
     config = uvicorn.Config(app, host=args.host, port=port, log_level="warning", access_log=False)
     uvicorn.Server(config).run(sockets=[sock])
     return 0
+
+
+def _base_urls(urls: list[str]) -> list[str]:
+    for url in urls:
+        if not url.startswith(("http://", "https://")):
+            raise PicksegError(None, f"--llm-base-url {url!r} must be an http:// or https:// address")
+    return urls
 
 
 def _is_loopback(host: str) -> bool:

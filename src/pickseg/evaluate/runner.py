@@ -120,9 +120,14 @@ def run_method(
     The cache key holds the method, its parameters, the preprocessing and ``train_digest``, so
     new training data or settings recompute rather than reuse.
     """
+    from ..provenance import run_provenance
+
+    learned = None if spec.name == "rules" else {"kind": "train/ recordings", "content_sha1": train_digest}
+    prov = run_provenance(spec.name, spec.params, input=options.input, rate_hz=options.rate_hz,
+                          sigma_s=options.sigma_s, frame=options.frame, learned_from=learned)
     cache = PredictionCache(out_dir / "predictions" / spec.label, {
         "method": spec.name, "params": public_params(spec.params), "input": options.to_dict(),
-        "train": train_digest, "validation": list(validation) if spec.is_feedback else None})
+        "train": train_digest, "validation": list(validation) if spec.is_feedback else None}, prov)
     run, failures = MethodRun(spec), []
     if spec.is_feedback:
         in_validation, _ = _validation_matcher()
@@ -163,7 +168,7 @@ def run_method(
         pred.method, pred.recording = spec.label, case.path.name
         if run.vocabulary is not None:  # kept with the prediction, for a later run from the cache
             info = {**info, "vocabulary": list(run.vocabulary)}
-        cache.put(case.name, pred, info, case.digest)
+        cache.put(case.name, pred, info, case.digest, case.path, case.motion.repairs)
         run.predictions[case.name], run.info[case.name] = pred, info
         run.computed += 1
     return run, failures
@@ -228,10 +233,12 @@ def evaluate_dataset(
     rate_hz: float = 20.0,
     sigma_s: float = 0.1,
     frame: str | None = None,
+    within: str | Path | None = None,
 ) -> EvaluationResult:
     """Evaluate ``methods`` on ``dataset_dir``; writes metrics.json, report.md and plots.
 
-    ``out_dir`` defaults to ``DATASET/eval``. Check :attr:`EvaluationResult.failures`: the
+    ``out_dir`` defaults to ``DATASET/eval``. ``within``: a folder no recording or sidecar may
+    lead out of (the page passes its DIR; a symlink out is reported, not read). Check :attr:`EvaluationResult.failures`: the
     command line exits non-zero when any recording failed.
     """
     from .. import io
@@ -242,14 +249,18 @@ def evaluate_dataset(
     if not methods:
         raise PicksegError(None, "no methods to evaluate")
     out_dir = Path(out_dir) if out_dir is not None else dataset_dir / "eval"
+    io.ensure_dir(out_dir, "--out")  # before any work: a file in the way fails now, in one line
     options = InputOptions(input, rate_hz, sigma_s, frame)
     ds = io.load_dataset(dataset_dir)
+    outside: list[Failure] = []
+    if within is not None:
+        ds.train, ds.test, outside = _confine(ds, Path(within))
     if not ds.test:
         raise PicksegError(dataset_dir, "no test recordings to evaluate")
     train = load_examples(list(ds.train), options)
     train_digest = training_digest(train)
 
-    cases, failures = [], []
+    cases, failures = [], list(outside)
     for path in ds.test:
         try:
             cases.append(load_case(Path(path), options))
@@ -310,6 +321,25 @@ def _vocabulary_notes(methods: list[MethodSpec], runs: dict[str, MethodRun], cas
         if message:
             notes.append(message)
     return notes
+
+
+def _confine(ds, root: Path) -> tuple[list[Path], list[Path], list[Failure]]:
+    """The dataset's recordings whose file and sidecar stay inside ``root``, and the others as failures."""
+    from ..io import labels_path
+
+    root = root.resolve()
+    keep: dict[str, list[Path]] = {"train": [], "test": []}
+    out = []
+    for part in keep:
+        for path in getattr(ds, part):
+            side = labels_path(path)
+            if not Path(path).resolve().is_relative_to(root) or (
+                    (side.exists() or side.is_symlink()) and not side.resolve().is_relative_to(root)):
+                out.append(Failure("*", Path(path).stem, "the recording or its sidecar leads outside "
+                                   "the served directory (a symlink?); not read"))
+            else:
+                keep[part].append(path)
+    return keep["train"], keep["test"], out
 
 
 def _total_usage(run: MethodRun) -> dict | None:

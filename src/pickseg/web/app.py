@@ -11,18 +11,20 @@ from __future__ import annotations
 import logging
 from importlib import resources
 from pathlib import Path
+from typing import Sequence
+from urllib.parse import urlsplit
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse, Response
 from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
-from starlette.middleware.trustedhost import TrustedHostMiddleware
 
 from ..errors import PicksegError
+from ..io.jsonsafe import JSONLimitError, check_limits
 from .evaluation import evaluate
 from .paths import PathRefused, Root
-from .workspace import METHOD_PARAMS, Workspace
+from .workspace import Workspace
 
 MAX_BODY_BYTES = 1_000_000
 LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]", "::1")
@@ -69,7 +71,11 @@ class EvaluateRequest(BaseModel):
 
 
 class BodyLimit:
-    """ASGI middleware: refuse a body over ``limit`` bytes with 413, however it is sent."""
+    """ASGI middleware: read the whole body (at most ``limit`` bytes) before the app sees it.
+
+    Over the limit is 413 however it is sent (Content-Length or chunked); a JSON body nested
+    too deep or holding an endless number is 400 here, before any JSON parser recurses on it.
+    """
 
     def __init__(self, app, limit: int) -> None:
         self.app, self.limit = app, limit
@@ -81,29 +87,90 @@ class BodyLimit:
         declared = headers.get(b"content-length")
         if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
             return await _too_large(self.limit)(scope, receive, send)
-        seen = 0
-
-        async def bounded_receive():
-            nonlocal seen
+        body, more = b"", True
+        while more:
             message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.limit:
-                    raise _BodyTooLarge
-            return message
+            if message["type"] != "http.request":  # the client went away
+                return
+            body += message.get("body", b"")
+            more = message.get("more_body", False)
+            if len(body) > self.limit:
+                return await _too_large(self.limit)(scope, receive, send)
+        if body and headers.get(b"content-type", b"").split(b";")[0].strip() == b"application/json":
+            try:
+                check_limits(body)
+            except JSONLimitError as exc:
+                return await _error(f"invalid request: the body is {exc}", 400)(scope, receive, send)
+        replayed = False
 
-        try:
-            await self.app(scope, bounded_receive, send)
-        except _BodyTooLarge:
-            await _too_large(self.limit)(scope, receive, send)
+        async def replay():
+            nonlocal replayed
+            if not replayed:
+                replayed = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+
+        await self.app(scope, replay, send)
 
 
-class _BodyTooLarge(Exception):
-    pass
+class RequestGuard:
+    """ASGI middleware: the Host must name the address served, and a state change must come
+    from the page itself.
+
+    Host stops DNS rebinding. A POST whose ``Origin`` (or ``Sec-Fetch-Site``) shows another
+    site, or an opaque ``null`` origin, is refused: a foreign page cannot drive the API even
+    with a JSON body. Clients that send no Origin (curl, scripts) are not browsers on a
+    foreign page and are let through.
+    """
+
+    SAFE_METHODS = ("GET", "HEAD", "OPTIONS")
+
+    def __init__(self, app, allowed_hosts: list[str]) -> None:
+        self.app, self.any_host = app, "*" in allowed_hosts
+        self.hosts = {h.lower() for h in allowed_hosts}
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = {k.decode("latin-1").lower(): v.decode("latin-1") for k, v in scope.get("headers") or []}
+        host = headers.get("host", "")
+        if not self.any_host and _host_name(host) not in self.hosts:
+            return await _error(f"Host {host[:80]!r} is not the address this server answers on", 400)(
+                scope, receive, send)
+        if scope.get("method", "GET") not in self.SAFE_METHODS:
+            refusal = _foreign(headers.get("origin"), headers.get("sec-fetch-site"), host)
+            if refusal:
+                return await _error(refusal, 403)(scope, receive, send)
+        await self.app(scope, receive, send)
+
+
+def _host_name(host: str) -> str:
+    """``127.0.0.1:8765`` → ``127.0.0.1``; ``[::1]:8765`` → ``[::1]``."""
+    host = host.strip().lower()
+    if host.startswith("["):
+        return host[: host.find("]") + 1] if "]" in host else host
+    return host.rsplit(":", 1)[0] if host.count(":") == 1 else host
+
+
+def _foreign(origin: str | None, fetch_site: str | None, host: str) -> str:
+    """Why a state-changing request looks cross-site ("" when it does not)."""
+    if fetch_site and fetch_site.lower() not in ("same-origin", "none"):
+        return f"cross-site request refused (Sec-Fetch-Site: {fetch_site[:40]})"
+    if origin is None:
+        return ""
+    parts = urlsplit(origin.strip())
+    if origin.strip().lower() == "null" or parts.scheme not in ("http", "https") or \
+            parts.netloc.lower() != host.strip().lower():
+        return f"cross-origin request refused (Origin {origin[:80]!r} is not this page)"
+    return ""
+
+
+def _error(message: str, status: int) -> JSONResponse:
+    return JSONResponse({"error": message}, status_code=status)
 
 
 def _too_large(limit: int) -> JSONResponse:
-    return JSONResponse({"error": f"request body over {limit} bytes"}, status_code=413)
+    return _error(f"request body over {limit} bytes", 413)
 
 
 def _allowed_hosts(host: str) -> list[str]:
@@ -114,14 +181,18 @@ def _allowed_hosts(host: str) -> list[str]:
 
 def create_app(directory: str | Path, *, host: str = "127.0.0.1", feedback_path: Path | None = None,
                input: str = "auto", rate_hz: float = 20.0, sigma_s: float = 0.1, frame: str | None = None,
-               max_body: int = MAX_BODY_BYTES) -> FastAPI:
-    """The review-and-correct app serving ``directory`` (raises PicksegError if it is no directory)."""
+               max_body: int = MAX_BODY_BYTES, llm_base_urls: Sequence[str] = ()) -> FastAPI:
+    """The review-and-correct app serving ``directory`` (raises PicksegError if it is no directory).
+
+    ``llm_base_urls``: the only chat servers a page request may name (the server's key goes
+    to them); any other base URL from the page is refused.
+    """
     ws = Workspace(Root(directory), feedback_path=feedback_path, input=input, rate_hz=rate_hz,
-                   sigma_s=sigma_s, frame=frame)
+                   sigma_s=sigma_s, frame=frame, llm_base_urls=llm_base_urls)
     app = FastAPI(title="pickseg review", docs_url=None, redoc_url=None, openapi_url=None)
     app.state.workspace = ws
-    app.add_middleware(TrustedHostMiddleware, allowed_hosts=_allowed_hosts(host))
     app.add_middleware(BodyLimit, limit=max_body)
+    app.add_middleware(RequestGuard, allowed_hosts=_allowed_hosts(host))  # outermost: runs first
     _install_error_handlers(app, ws.root.path)
 
     @app.middleware("http")
@@ -161,7 +232,7 @@ def create_app(directory: str | Path, *, host: str = "127.0.0.1", feedback_path:
     def info() -> dict:
         return {"root": ws.root.path.name, "methods": {
             m: {p: {"kind": k, "choices": c, "default": d} for p, (k, c, d) in spec.items()}
-            for m, spec in METHOD_PARAMS.items()}}
+            for m, spec in ws.method_specs().items()}}
 
     @app.get("/api/recordings")
     def recordings() -> dict:

@@ -37,7 +37,8 @@ def evaluate(ws, methods: list[tuple[str, dict]]) -> dict:
         out = Path(tmp)
         with ws.evaluation_lock:
             result = evaluate_dataset(ws.root.path, specs, out, progress=False, plots=False,
-                                      input=ws.input, rate_hz=ws.rate_hz, sigma_s=ws.sigma_s, frame=ws.frame)
+                                      input=ws.input, rate_hz=ws.rate_hz, sigma_s=ws.sigma_s, frame=ws.frame,
+                                      within=ws.root.path)
             boxplot = _boxplot(result, out / "boxplot.png")
         return {
             "methods": [s.label for s in specs],

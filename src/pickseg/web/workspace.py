@@ -12,7 +12,8 @@ import json
 import threading
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-from pathlib import Path
+from pathlib import Path, PurePosixPath
+from typing import Sequence
 
 import numpy as np
 
@@ -45,10 +46,14 @@ class Run:
     key: str  # e.g. "rules" or "llm:C:local"
     segmentation: Segmentation
     created: str
+    provenance: dict | None = None
 
     def to_dict(self) -> dict:
-        return {"key": self.key, "created": self.created, "text": self.segmentation.to_text(),
-                **self.segmentation.to_dict()}
+        out = {"key": self.key, "created": self.created, "text": self.segmentation.to_text(),
+               **self.segmentation.to_dict()}
+        if self.provenance is not None:
+            out["provenance"] = self.provenance
+        return out
 
 
 @dataclass
@@ -69,8 +74,23 @@ def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
-def clean_params(method: str, params: dict | None) -> dict:
-    """Only the parameters the page offers for ``method``, checked; unknown ones are refused."""
+def _normal_url(url: str) -> str:
+    return url.strip().rstrip("/")
+
+
+def method_specs(base_urls: Sequence[str] = ()) -> dict:
+    """:data:`METHOD_PARAMS` with the llm base URL a choice among the server's own (or none)."""
+    specs = {m: dict(spec) for m, spec in METHOD_PARAMS.items()}
+    specs["llm"]["base_url"] = ("choice", ("", *(_normal_url(u) for u in base_urls)), "")
+    return specs
+
+
+def clean_params(method: str, params: dict | None, base_urls: Sequence[str] = ()) -> dict:
+    """Only the parameters the page offers for ``method``, checked; unknown ones are refused.
+
+    A base URL must be one the server was started with (``--llm-base-url``): the server's
+    key goes with every request, so an address from the page could collect it.
+    """
     if method not in METHOD_PARAMS:
         raise PicksegError(None, f"unknown method {method!r} (choose from {', '.join(METHOD_PARAMS)})")
     spec = METHOD_PARAMS[method]
@@ -93,6 +113,13 @@ def clean_params(method: str, params: dict | None) -> dict:
     base_url = out.get("base_url", "")
     if base_url and not base_url.startswith(("http://", "https://")):
         raise PicksegError(None, "base_url must be an http:// or https:// address")
+    if base_url:
+        allowed = [_normal_url(u) for u in base_urls]
+        if _normal_url(base_url) not in allowed:
+            offer = ", ".join(allowed) if allowed else "none: start it with --llm-base-url URL"
+            raise PathRefused(base_url[:80], "base_url must be one this server was started with "
+                              f"(it sends its key there); allowed: {offer}")
+        out["base_url"] = _normal_url(base_url)
     if method == "guided" and not out.get("instruction"):
         raise PicksegError(None, "the guided method needs a sentence, e.g. 'twist it, then pull it off'")
     return out
@@ -102,10 +129,14 @@ class Workspace:
     """The served directory with its loaded motions, runs and feedback store (thread-safe)."""
 
     def __init__(self, root: Root, *, feedback_path: Path | None = None, input: str = "auto",
-                 rate_hz: float = 20.0, sigma_s: float = 0.1, frame: str | None = None) -> None:
+                 rate_hz: float = 20.0, sigma_s: float = 0.1, frame: str | None = None,
+                 llm_base_urls: Sequence[str] = ()) -> None:
         self.root = root
         self.state_dir = root.path / STATE_DIR
+        # the operator's --store is taken as given; the default one lives (confined) in DIR
+        self._own_store = not feedback_path
         self.feedback_path = Path(feedback_path) if feedback_path else self.state_dir / "feedback.sqlite3"
+        self.llm_base_urls = tuple(llm_base_urls)
         self.input, self.rate_hz, self.sigma_s, self.frame = input, rate_hz, sigma_s, frame
         self._loaded: dict[Path, _Loaded] = {}
         self._fitted: dict[str, object] = {}
@@ -128,7 +159,7 @@ class Workspace:
             rows.append({
                 "path": rel,
                 "name": path.name,
-                "truth": labels_path(path).is_file(),
+                "truth": self._sidecar(path, rel, must_exist=False) is not None,
                 "corrected": rel in corrected,
                 "methods": runs,
             })
@@ -150,9 +181,63 @@ class Workspace:
         return files
 
     def _corrected_names(self) -> set[str]:
-        if not self.feedback_path.is_file():
+        if not self._store_path(create=False).is_file():
             return set()
         return {c.recording for c in self._store().list()}
+
+    # -- confinement of what the page itself reads and writes -----------------------------------
+    def method_specs(self) -> dict:
+        return method_specs(self.llm_base_urls)
+
+    def _inside(self, path: Path, shown: str) -> Path:
+        """``path`` resolved (symlinks followed), refused unless it stays inside DIR."""
+        resolved = path.resolve(strict=False)
+        if not resolved.is_relative_to(self.root.path):
+            raise PathRefused(shown, "leads outside the served directory (a symlink?); refused")
+        return resolved
+
+    def _state(self, create: bool = True) -> Path:
+        """``DIR/.pickseg``: a real folder inside DIR, never a link to elsewhere."""
+        if self.state_dir.is_symlink():
+            raise PathRefused(STATE_DIR, "is a symlink; the page keeps its files only in a real "
+                              "folder inside the served directory: remove the link")
+        self._inside(self.state_dir, STATE_DIR)
+        if create:
+            try:
+                self.state_dir.mkdir(exist_ok=True)
+            except OSError as exc:
+                raise PicksegError(STATE_DIR, f"cannot create ({exc.strerror or exc})") from None
+        return self.state_dir
+
+    def _state_file(self, name: str, create: bool = True) -> Path:
+        path = self._state(create) / name
+        shown = f"{STATE_DIR}/{name}"
+        if path.is_symlink():
+            raise PathRefused(shown, "is a symlink; refused (the page writes only its own files)")
+        if path.exists() and not path.is_file():
+            raise PathRefused(shown, "is not a regular file; refused")
+        return path
+
+    def _store_path(self, create: bool = True) -> Path:
+        if not self._own_store:
+            return self.feedback_path
+        return self._state_file(self.feedback_path.name, create)
+
+    def _sidecar(self, path: Path, rel: str, must_exist: bool = True) -> Path | None:
+        """The labels sidecar of a (resolved) recording, confined; None when there is none."""
+        from ..io import labels_path
+
+        sidecar = labels_path(path)
+        shown = str(PurePosixPath(rel).with_name(sidecar.name))
+        if not sidecar.exists() and not sidecar.is_symlink():
+            return None
+        try:
+            resolved = self._inside(sidecar, shown)
+        except PathRefused:
+            if must_exist:
+                raise
+            return None
+        return resolved if resolved.is_file() or must_exist else None
 
     # -- one recording -------------------------------------------------------------------------
     def _recording_path(self, rel: str) -> Path:
@@ -165,6 +250,10 @@ class Workspace:
         if path.suffix.lower() not in RECORDING_SUFFIXES:
             raise PathRefused(rel, f"not a recording (expected {', '.join(RECORDING_SUFFIXES)})", 400)
         return path
+
+    def canonical(self, rel: str) -> str:
+        """The one name of a recording (``test/./seq_09.mat`` and ``test//seq_09.mat`` → ``test/seq_09.mat``)."""
+        return self.root.relative(self._recording_path(rel))
 
     def _load(self, rel: str) -> _Loaded:
         path = self._recording_path(rel)
@@ -185,10 +274,10 @@ class Workspace:
         return load_motion(path, input=self.input, rate_hz=self.rate_hz, sigma_s=self.sigma_s, frame=self.frame)
 
     def truth(self, rel: str, motion: Motion) -> Segmentation | None:
-        from ..io import labels_path, read_labels
+        from ..io import read_labels
 
-        sidecar = labels_path(self._recording_path(rel))
-        if not sidecar.is_file():
+        sidecar = self._sidecar(self._recording_path(rel), rel)
+        if sidecar is None:
             return None
         return read_labels(sidecar, len(motion), motion.rate_hz)
 
@@ -196,6 +285,7 @@ class Workspace:
         """The motion as the page plots it (normalised channels) with truth and runs."""
         from ..preprocess import supremum
 
+        rel = self.canonical(rel)
         loaded = self._load(rel)
         m = loaded.motion
         sv, sw = supremum(m.v, m.w)
@@ -238,26 +328,34 @@ class Workspace:
     # -- methods -------------------------------------------------------------------------------
     def segment(self, rel: str, method: str, params: dict | None) -> dict:
         """Run one method on one recording; the answer joins the recording's runs."""
+        from ..provenance import for_recording, sha256_file
+
+        rel = self.canonical(rel)
         loaded = self._load(rel)
-        segmenter = self._segmenter(method, params)
+        segmenter, prov = self._segmenter(method, params)
         seg = segmenter.predict(loaded.motion)
         seg.recording = rel
         key = seg.method or method
-        run = Run(key, seg, _now())
+        path = self._recording_path(rel)
+        # named relative to DIR: the page never learns the server's own paths
+        run = Run(key, seg, _now(), {**for_recording(prov, None, loaded.motion.repairs),
+                                     "source": {"path": rel, "sha256": sha256_file(path)}})
         with self._lock:
             loaded.runs[key] = run
         return run.to_dict()
 
     def method_params(self, method: str, params: dict) -> dict:
         """Checked parameters, with the llm method's log and feedback kept inside the root."""
-        params = clean_params(method, params)
+        params = clean_params(method, params, self.llm_base_urls)
         if method == "llm":
-            self.state_dir.mkdir(exist_ok=True)
-            params.update(log_path=self.state_dir / "llm-log.sqlite3", feedback_path=self.feedback_path)
+            params.update(log_path=self._state_file("llm-log.sqlite3"), feedback_path=self._store_path())
         return params
 
     def _segmenter(self, method: str, params: dict):
         from ..segmenters import get_segmenter
+
+        from ..evaluate.data import training_digest
+        from ..provenance import run_provenance
 
         params = self.method_params(method, params)
         key = json.dumps([method, {k: str(v) for k, v in params.items()}, self._generation])
@@ -268,13 +366,22 @@ class Workspace:
                 segmenter = get_segmenter(method, **params)
             except (TypeError, ValueError) as exc:
                 raise PicksegError(None, f"cannot build method {method}: {exc}") from None
-            segmenter.fit(self._examples(method))
-            self._fitted[key] = segmenter
-            return segmenter
+            examples = self._examples(method)
+            segmenter.fit(examples)
+            learned = None if method == "rules" else (
+                {"kind": "train/ recordings and the page's corrections", "n_examples": len(examples),
+                 "content_sha1": training_digest(examples)} if examples else
+                {"kind": "built-in demonstrations"})
+            prov = run_provenance(method, {k: v for k, v in segmenter.get_params().items()
+                                           if k not in ("log_path", "feedback_path")},
+                                  input=self.input, rate_hz=self.rate_hz, sigma_s=self.sigma_s,
+                                  frame=self.frame, learned_from=learned)
+            self._fitted[key] = (segmenter, prov)
+            return segmenter, prov
 
     def _examples(self, method: str) -> list:
         """The dataset's labelled train/ recordings, plus the page's corrections for learners."""
-        from ..io import labels_path, load_dataset, read_labels
+        from ..io import load_dataset, read_labels
         from ..segmenters import Example
 
         if method == "rules":
@@ -285,11 +392,17 @@ class Workspace:
         except PicksegError:
             train = []
         for path in train:
-            motion = self._read(path)
-            truth = read_labels(labels_path(path), len(motion), motion.rate_hz)
+            resolved = path.resolve()
+            if not resolved.is_relative_to(self.root.path):
+                continue  # a symlink out of DIR is neither listed nor learnt from
+            sidecar = self._sidecar(resolved, self.root.relative(resolved), must_exist=False)
+            if sidecar is None:
+                continue
+            motion = self._read(resolved)
+            truth = read_labels(sidecar, len(motion), motion.rate_hz)
             if truth is not None:
                 examples.append(Example(motion, truth))
-        if method in ("examples", "guided") and self.feedback_path.is_file():
+        if method in ("examples", "guided") and self._store_path(create=False).is_file():
             examples.extend(self._store().examples())
         return examples
 
@@ -305,12 +418,13 @@ class Workspace:
 
         if len(text) > MAX_TEXT_CHARS:
             raise PicksegError(rel, f"text longer than {MAX_TEXT_CHARS} characters")
+        rel = self.canonical(rel)
         loaded = self._load(rel)
         motion = loaded.motion
         truth = self.truth(rel, motion)
         labels = self.vocabulary(*([truth] if truth else []), *(r.segmentation for r in loaded.runs.values()))
         try:
-            segments, repairs = repair(parse_reply(text, labels), len(motion), labels)
+            segments, repairs = repair(parse_reply(text, labels), len(motion), labels, allow_drop=False)
         except ReplyError as exc:
             raise PicksegError(rel, f"cannot read the text form: {exc}") from None
         seg = Segmentation(segments, len(motion), motion.rate_hz, "typed", rel, repairs)
@@ -331,16 +445,18 @@ class Workspace:
         from ..feedback.store import Correction
         from ..io import labels_path, write_labels
 
+        rel = self.canonical(rel)
         loaded = self._load(rel)
         seg = self.build(rel, segments, len(loaded.motion))
         path = self._recording_path(rel)
         sidecar = labels_path(path)
         if sidecar.is_symlink() or not sidecar.parent.resolve().is_relative_to(self.root.path):
             raise PathRefused(rel, "the labels sidecar is a link or lies outside the served directory")
+        self._store_path(create=False)  # a store that leads out is refused before anything is written
         base_run = loaded.runs.get(base) if base else None
         with self._lock:
             write_labels(sidecar, seg)
-            self.state_dir.mkdir(exist_ok=True)
+            self._store_path()
             record_id = self._store().add(Correction(
                 recording=rel,
                 velocity=loaded.motion.velocity,
@@ -358,7 +474,7 @@ class Workspace:
     def _store(self):
         from ..feedback.store import FeedbackStore
 
-        return FeedbackStore(self.feedback_path)
+        return FeedbackStore(self._store_path(create=False) if self._own_store else self.feedback_path)
 
 
 def _rounded(x: np.ndarray) -> list[float]:
