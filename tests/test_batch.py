@@ -110,10 +110,14 @@ def test_force_recomputes_identically(reference, batch, tmp_path):
     out.mkdir()
     stale = out / "rec_00.json"
     stale.write_text('{"stale": true}\n')
+    redone = subprocess.run(_cmd(*map(str, good), "--out", str(out)), capture_output=True, text=True, env=_env(),
+                            timeout=120)
+    # an output that is no segmentation of its recording is not "done": it is redone
+    assert redone.returncode == 0 and "3 segmented, 0 already done" in redone.stderr
+    assert json.loads(stale.read_text())["recording"] == "rec_00.mat"
     kept = subprocess.run(_cmd(*map(str, good), "--out", str(out)), capture_output=True, text=True, env=_env(),
                           timeout=120)
-    assert kept.returncode == 0 and "1 already done" in kept.stderr
-    assert json.loads(stale.read_text()) == {"stale": True}
+    assert kept.returncode == 0 and "3 already done" in kept.stderr
     forced = subprocess.run(_cmd(*map(str, good), "--out", str(out), "--force"), capture_output=True, text=True,
                             env=_env(), timeout=120)
     assert forced.returncode == 0 and "0 already done" in forced.stderr

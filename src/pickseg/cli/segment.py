@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from .common import BatchNotes, add_input_args, info, warn
@@ -68,8 +70,8 @@ def add_parser(sub, name, help_text):
     return p
 
 
-def build_segmenter(args: argparse.Namespace):
-    """The fitted segmenter the options of ``pickseg segment`` describe."""
+def build_segmenter(args: argparse.Namespace, fit: bool = True):
+    """The fitted segmenter the options of ``pickseg segment`` describe (unfitted: ``fit=False``)."""
     from ..errors import PicksegError
     from ..segmenters import DEFAULT_METHOD, get_segmenter
     from ..segmenters.training import load_examples
@@ -100,11 +102,14 @@ def build_segmenter(args: argparse.Namespace):
         base = ExamplesSegmenter.load(args.model)
         if method == "examples":
             return base
-        return get_segmenter("guided", **params, base=base).fit()
+        guided = get_segmenter("guided", **params, base=base)
+        return guided.fit() if fit else guided
     try:
         seg = get_segmenter(method, **params)
     except ValueError as exc:
         raise PicksegError(None, str(exc)) from None
+    if not fit:
+        return seg
     examples = []
     if args.examples:
         examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
@@ -183,8 +188,8 @@ def _check_unique_outputs(paths: list[Path]) -> None:
 _WORKER: dict = {}
 
 
-def _init_worker(segmenter, args) -> None:
-    _WORKER["seg"], _WORKER["args"] = segmenter, args
+def _init_worker(segmenter, args, provenance: dict | None = None) -> None:
+    _WORKER["seg"], _WORKER["args"], _WORKER["prov"] = segmenter, args, provenance
 
 
 def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
@@ -205,6 +210,10 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
             doc["evidence"] = [e.to_dict() for e in explain(motion, result)]
         notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(motion.advice) \
             + list(result.notes)
+        if _WORKER.get("prov") is not None:
+            from ..provenance import for_recording
+
+            doc["provenance"] = for_recording(_WORKER["prov"], path, motion.repairs)
         return path, doc, None, notes
     except PicksegError as exc:
         return path, None, str(exc) if exc.path else f"{path}: {exc}", []
@@ -214,7 +223,7 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import PicksegError
-    from ..io import atomic_write_text
+    from ..io import check_out_dir, ensure_dir
 
     paths = _expand(args.recordings, getattr(args, "recursive", False))
     if not paths:
@@ -224,31 +233,40 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
         _check_unique_outputs(paths)
-        if out_dir.exists() and not out_dir.is_dir():
-            raise PicksegError(out_dir, "--out must be a directory")
-        if out_dir.is_dir():  # a new folder is made with the first answer: none when all fail
+        check_out_dir(out_dir, "--out")  # a file in the way fails now; the folder is made with the first answer
+        if out_dir.is_dir():
             _remove_stale_temporaries(out_dir)
-    todo, skipped = [], 0
+    prov = run_provenance_of(args, build_segmenter(args, fit=False))
+    todo, skipped, seen = [], 0, {}
     for p in paths:
-        if out_dir is not None and not args.force and (out_dir / f"{p.stem}.json").exists():
-            skipped += 1
-        else:
-            todo.append(p)
+        if out_dir is not None:
+            target = out_dir / f"{p.stem}.json"
+            seen[p] = _signature(target)
+            if not args.force and output_is_done(target, p, prov):
+                skipped += 1
+                continue
+        todo.append(p)
     segmenter = build_segmenter(args) if todo else None
     batch_notes = BatchNotes(len(paths) > 1)
     failures: list[str] = []
     written = 0
-    for path, doc, error, notes in _map(segmenter, args, todo):
+    for path, doc, error, notes in _map(segmenter, args, todo, prov):
         if error:
             failures.append(error)
             print(f"pickseg: error: {error}", file=sys.stderr)
             continue
-        for note in batch_notes.keep(path, notes):
+        for note in cap_notes(batch_notes.keep(path, notes)):
             warn(f"{path}: {note}")
         if out_dir is not None:
-            _make_dir(out_dir)
-            atomic_write_text(out_dir / f"{path.stem}.json", json.dumps(doc, indent=1) + "\n")
-            written += 1
+            ensure_dir(out_dir, "--out")
+            outcome = _commit(out_dir / f"{path.stem}.json", doc, seen[path], path, prov)
+            if outcome == "written":
+                written += 1
+            elif outcome == "done":
+                skipped += 1
+            else:
+                failures.append(outcome)
+                print(f"pickseg: error: {outcome}", file=sys.stderr)
         elif args.format == "json":
             print(json.dumps(doc))
         else:
@@ -268,13 +286,130 @@ def run(args: argparse.Namespace) -> int:
     return 2 if failures else 0
 
 
-def _make_dir(out_dir: Path) -> None:
-    from ..errors import PicksegError
+def cap_notes(notes: list[str], limit: int = 20) -> list[str]:
+    """At most ``limit`` warning lines per recording, then "… and N more"."""
+    from ..segmenters.llm.repair import cap_lines
 
+    return cap_lines(notes, limit)
+
+
+# -- provenance and resume ---------------------------------------------------------------------
+def run_provenance_of(args: argparse.Namespace, segmenter) -> dict:
+    """The provenance every output of this run shares: method, parameters, input, training data."""
+    from ..provenance import run_provenance
+    from ..segmenters import DEFAULT_METHOD
+
+    method = args.method or DEFAULT_METHOD
+    return run_provenance(method, segmenter.get_params(), input=args.input, rate_hz=args.rate,
+                          sigma_s=args.sigma, frame=args.frame,
+                          learned_from=learned_from(args, method, segmenter))
+
+
+def learned_from(args: argparse.Namespace, method: str, segmenter) -> dict | None:
+    """What the method learns from: a model file, an examples folder, the built-in
+    demonstrations (each with a content hash), or nothing; plus a feedback store it reads."""
+    from .. import __version__
+    from ..provenance import sha256_file, sha256_files
+
+    params = segmenter.get_params()
+    if args.model:
+        out: dict | None = {"kind": "model", "path": str(args.model), "sha256": sha256_file(args.model)}
+    elif method == "rules" or (method == "llm" and str(params.get("approach", "")).upper() == "A"):
+        out = None
+    elif args.examples:
+        out = {"kind": "examples", "path": str(args.examples),
+               "sha256": sha256_files(_example_files(Path(args.examples)), args.examples)}
+    else:
+        out = {"kind": "built-in demonstrations", "pickseg": __version__}
+    store = params.get("feedback_path") or (params.get("examples_params") or {}).get("feedback_path")
+    if store and Path(store).is_file():
+        out = {**(out or {}), "feedback": {"path": str(store), "sha256": sha256_file(store)}}
+    return out
+
+
+def _example_files(root: Path) -> list[Path]:
+    """The recordings and sidecars an examples folder (or file) holds: what training reads."""
+    from ..io import find_recordings, labels_path
+
+    if not root.is_dir():
+        recs = [root]
+    else:
+        recs = [p for sub in ("train", "test") if (root / sub).is_dir() for p in find_recordings(root / sub)]
+        recs = recs or find_recordings(root)
+    return [f for r in recs for f in (r, labels_path(r)) if f.is_file()]
+
+
+def output_is_done(target: Path, recording: Path, prov: dict) -> bool:
+    """An existing output counts only if it is a valid segmentation of this recording's bytes,
+    made by the same method, parameters, preprocessing and training data."""
+    from ..errors import PicksegError
+    from ..io.jsonsafe import load_file
+    from ..provenance import for_recording, same_run
+    from ..types import Segmentation
+
+    if not target.is_file():
+        return False
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise PicksegError(out_dir, f"cannot create the --out folder ({exc.strerror or exc})") from None
+        doc = load_file(target, "segmentation JSON")
+        Segmentation.from_dict(doc)  # contiguous, covering its n_samples, known labels
+    except (PicksegError, ValueError, KeyError, TypeError, AttributeError):
+        return False
+    if doc.get("recording") != recording.name:
+        return False
+    return same_run(doc.get("provenance"), for_recording(prov, recording))
+
+
+def _signature(path: Path) -> tuple | None:
+    """What a file is now (inode, mtime, size): a rename by another run changes it."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_ino, st.st_mtime_ns, st.st_size)
+
+
+def _commit(target: Path, doc: dict, seen: tuple | None, recording: Path, prov: dict) -> str:
+    """Write ``target`` unless another run wrote it since this one looked (compare-and-rename).
+
+    Under a lock on the folder: unchanged since the scan → written; rewritten meanwhile with
+    this run's answer → "done"; rewritten meanwhile with another valid answer → kept, and the
+    returned line says so (nobody's fresh answer is overwritten).
+    """
+    from ..io import atomic_write_text
+    from ..io.jsonsafe import load_file
+    from ..types import Segmentation
+
+    with folder_lock(target.parent):
+        if _signature(target) != seen:
+            if output_is_done(target, recording, prov):
+                return "done"
+            try:
+                other = load_file(target, "segmentation JSON")
+                Segmentation.from_dict(other)
+            except Exception:  # noqa: BLE001 - not a valid answer: nothing to keep
+                pass
+            else:
+                return (f"{target}: written meanwhile by another run (method "
+                        f"{other.get('method') or '?'}); kept it, this run's answer is not saved "
+                        "(give concurrent batches different --out folders)")
+        atomic_write_text(target, json.dumps(doc, indent=1) + "\n")
+    return "written"
+
+
+@contextmanager
+def folder_lock(folder: Path):
+    """An exclusive advisory lock on ``folder`` itself (no lock file is left behind)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: renames are still atomic
+        yield
+        return
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # closing releases the lock
 
 
 def _remove_stale_temporaries(out_dir: Path, older_than_s: float = 60.0) -> None:
@@ -290,7 +425,7 @@ def _remove_stale_temporaries(out_dir: Path, older_than_s: float = 60.0) -> None
             pass
 
 
-def _map(segmenter, args, paths: list[Path]):
+def _map(segmenter, args, paths: list[Path], prov: dict | None = None):
     """Results in input order, serially or over a process pool, with a progress bar for batches."""
     if not paths:
         return
@@ -304,20 +439,20 @@ def _map(segmenter, args, paths: list[Path]):
     if threads > 1 and len(paths) > 1:  # --jobs does not apply: requests overlap in threads
         from concurrent.futures import ThreadPoolExecutor
 
-        _init_worker(segmenter, args)
+        _init_worker(segmenter, args, prov)
         with ThreadPoolExecutor(max_workers=min(threads, len(paths))) as pool:
             for res in pool.map(_segment_one, paths):
                 yield res
                 bar.update()
     elif args.jobs == 1 or len(paths) == 1:
-        _init_worker(segmenter, args)
+        _init_worker(segmenter, args, prov)
         for p in paths:
             yield _segment_one(p)
             bar.update()
     else:
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(max_workers=args.jobs, initializer=_init_worker, initargs=(segmenter, args)) as pool:
+        with ProcessPoolExecutor(max_workers=args.jobs, initializer=_init_worker, initargs=(segmenter, args, prov)) as pool:
             for res in pool.map(_segment_one, paths):
                 yield res
                 bar.update()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..io.jsonsafe import loads
 from ..types import Segmentation
 
 _SECRET_HINTS = ("key", "secret", "password", "token")
@@ -24,9 +25,10 @@ def public_params(params: dict) -> dict:
 class PredictionCache:
     """One method's cached predictions; ``fingerprint`` says what produced them."""
 
-    def __init__(self, folder: Path, fingerprint: dict) -> None:
+    def __init__(self, folder: Path, fingerprint: dict, provenance: dict | None = None) -> None:
         self.folder = Path(folder)
         self.fingerprint = json.loads(json.dumps(fingerprint, sort_keys=True, default=str))
+        self.provenance = provenance  # the run's part of each file's "provenance" key
 
     def path(self, name: str) -> Path:
         return self.folder / f"{name}.json"
@@ -38,21 +40,25 @@ class PredictionCache:
         for a grid of another length.
         """
         try:
-            d = json.loads(self.path(name).read_text())
+            d = loads(self.path(name).read_bytes())
             meta = d.get("cache", {})
             if meta.get("fingerprint") != self.fingerprint or meta.get("digest", "") != digest:
                 return None
             seg = Segmentation.from_dict(d)
-        except (OSError, ValueError, KeyError, TypeError):
+        except (OSError, ValueError, KeyError, TypeError, AttributeError):
             return None
         if seg.n_samples != n_samples:
             return None
         return seg, {k: v for k, v in meta.items() if k not in ("fingerprint", "digest")}
 
-    def put(self, name: str, seg: Segmentation, info: dict, digest: str = "") -> Path:
+    def put(self, name: str, seg: Segmentation, info: dict, digest: str = "",
+            source: Path | None = None, repairs: tuple | list = ()) -> Path:
         from ..io import atomic_write_text
+        from ..provenance import for_recording
 
         d = seg.to_dict()
+        if self.provenance is not None:
+            d["provenance"] = for_recording(self.provenance, source, repairs)
         d["cache"] = {"fingerprint": self.fingerprint, "digest": digest, **info}
         self.folder.mkdir(parents=True, exist_ok=True)
         path = self.path(name)

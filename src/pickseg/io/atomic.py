@@ -61,6 +61,28 @@ def ensure_dir(path: str | Path, option: str = "--out") -> Path:
     return path
 
 
+def check_out_dir(path: str | Path, option: str = "--out") -> Path:
+    """Refuse, before any work and without creating anything, an output folder that cannot be.
+
+    The nearest existing ancestor must be a writable folder (not a file, not read-only); the
+    folder itself is made later with :func:`ensure_dir`, when the first answer is written.
+    """
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise PicksegError(path, f"{option} must be a directory, and this is a file")
+        probe = path
+    else:
+        probe = path.parent
+        while not probe.exists() and probe != probe.parent:
+            probe = probe.parent
+        if not probe.is_dir():
+            raise PicksegError(path, f"cannot create the {option} folder (a file is in the way of this folder)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise PicksegError(path, f"cannot write into the {option} folder (permission denied or read-only)")
+    return path
+
+
 def atomic_write_text(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
     """Write ``text`` to ``path`` atomically (UTF-8, newlines as given)."""
     return atomic_write_bytes(path, text.encode(encoding))
