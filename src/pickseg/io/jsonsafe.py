@@ -23,8 +23,11 @@ MAX_NUMBER_CHARS = 64  # a float64 written in full needs 24; anything longer is 
 MAX_BYTES = 256 * 1024 * 1024
 
 _STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.DOTALL)
-_LONG_NUMBER = re.compile(rb"[-+0-9.eE]{%d,}" % (MAX_NUMBER_CHARS + 1))
-_OPEN, _CLOSE = np.frombuffer(b"[{", np.uint8), np.frombuffer(b"]}", np.uint8)
+_DEPTH_STEP = np.zeros(256, np.int8)  # +1 for [ {, -1 for ] }
+_DEPTH_STEP[[ord("["), ord("{")]] = 1
+_DEPTH_STEP[[ord("]"), ord("}")]] = -1
+_NUMBER_CHAR = np.zeros(256, bool)
+_NUMBER_CHAR[list(b"-+0123456789.eE")] = True
 
 
 class JSONLimitError(ValueError):
@@ -34,24 +37,23 @@ class JSONLimitError(ValueError):
 def check_limits(raw: bytes, max_depth: int = MAX_DEPTH, max_number_chars: int = MAX_NUMBER_CHARS) -> None:
     """Raise :class:`JSONLimitError` if ``raw`` nests deeper than ``max_depth`` or holds a long number.
 
-    Vectorised (strings blanked by one regex pass, then a cumulative sum over the brackets), so
-    checking a model file of many megabytes costs milliseconds.
+    Vectorised (strings blanked by one regex pass, then NumPy over the bytes: a cumulative sum
+    of the brackets, run lengths of number characters), so a model file of megabytes is cheap.
     """
     bare = _STRING.sub(b'""', raw)
     codes = np.frombuffer(bare, np.uint8)
-    step = np.isin(codes, _OPEN).astype(np.int32) - np.isin(codes, _CLOSE).astype(np.int32)
-    if step.size:
-        depth = np.cumsum(step, dtype=np.int64)
-        deepest = int(depth.max())
-        if deepest > max_depth:
-            at = int(np.argmax(depth > max_depth))
-            raise JSONLimitError(f"nested more than {max_depth} levels deep (at byte {at})")
-    pattern = _LONG_NUMBER if max_number_chars == MAX_NUMBER_CHARS else re.compile(
-        rb"[-+0-9.eE]{%d,}" % (max_number_chars + 1))
-    long = pattern.search(bare)
-    if long is not None:
-        raise JSONLimitError(f"holds a number of {len(long.group(0))} characters (at byte {long.start()}); "
-                             f"at most {max_number_chars} are read")
+    if codes.size == 0:
+        return
+    depth = np.cumsum(_DEPTH_STEP[codes], dtype=np.int32)
+    if int(depth.max()) > max_depth:
+        raise JSONLimitError(f"nested more than {max_depth} levels deep")
+    edges = np.flatnonzero(np.diff(np.r_[False, _NUMBER_CHAR[codes], False].astype(np.int8)))
+    starts, ends = edges[::2], edges[1::2]  # runs of number characters [start, end)
+    if starts.size:
+        longest = int(np.argmax(ends - starts))
+        n = int(ends[longest] - starts[longest])
+        if n > max_number_chars:
+            raise JSONLimitError(f"holds a number of {n} characters; at most {max_number_chars} are read")
 
 
 def loads(data: str | bytes, *, max_depth: int = MAX_DEPTH) -> Any:

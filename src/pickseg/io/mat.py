@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import PicksegError
 from ..types import Recording
-from .mat5_guard import MatStructureError, check_mat5, read_mat5
+from .mat5_guard import LogicalData, MatStructureError, check_mat5, read_mat5
 from .validate import POSE_LAYOUT, build_recording, numeric_array, pose_table, time_vector
 
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -30,6 +30,8 @@ def load_mat(path: Path) -> Recording:
     if len(raw) >= 4 and 0 not in raw[:4]:  # v5 (a v4 file starts with zero bytes; scipy's rule)
         try:
             plain = check_mat5(raw, _VARIABLES)
+        except LogicalData as exc:
+            raise PicksegError(path, f"{exc.name} is not a numeric array (got booleans)") from None
         except MatStructureError as exc:
             raise PicksegError(path, f"not a readable MATLAB v5 file ({exc})") from None
         if plain:  # the common file: plain numeric t and x, already read and checked

@@ -31,6 +31,14 @@ class MatStructureError(ValueError):
     """The file's element tree is damaged; the message says where."""
 
 
+class LogicalData(MatStructureError):
+    """A wanted variable holds MATLAB logicals (true/false), not numbers."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(f"{name} holds logical values")
+        self.name = name
+
+
 # storage type of a numeric element → NumPy type (MATLAB may store doubles as smaller integers)
 _NUMPY = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 9: "f8", 12: "i8", 13: "u8"}
 _LOGICAL_FLAG = 1 << 9
@@ -231,7 +239,9 @@ def _check_matrix(body: bytes, endian: str, wanted: tuple[str, ...]):
         if size is None or len(part) != count * size:
             raise MatStructureError(f"variable {name}: data does not match its dimensions "
                                     f"{'×'.join(map(str, dims))}")
-    if complex_ or flags & _LOGICAL_FLAG or len(dims) != 2:
+    if flags & _LOGICAL_FLAG:  # loadmat hands logicals back as uint8: 0/1 would pass for poses
+        raise LogicalData(name)
+    if complex_ or len(dims) != 2:
         return name, None
     mdtype, part = data[0]
     values = np.frombuffer(part, dtype=endian + _NUMPY[mdtype]).astype(np.float64)

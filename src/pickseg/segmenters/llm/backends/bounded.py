@@ -20,8 +20,11 @@ MAX_REPLY_BYTES = 2_000_000  # a segmentation answer is a few kB; 2 MB is far pa
 T = TypeVar("T")
 
 
-class ReplyTooLarge(Exception):
-    """The server sent more than the cap allows (the reply is cut, not parsed)."""
+class ReplyTooLarge(httpx.TransportError):
+    """The server sent more than the cap allows (the reply is cut, not parsed).
+
+    A transport error, so HTTP clients treat it as a failed exchange, not a crash.
+    """
 
 
 class DeadlineExceeded(Exception):

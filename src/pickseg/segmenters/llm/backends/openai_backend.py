@@ -143,6 +143,8 @@ class OpenAIBackend(Backend):
                 client = self._get_client()
                 resp = within(self.timeout, lambda: client.chat.completions.create(**kwargs))
                 return self._completion(resp, time.perf_counter() - t0, kwargs)
+            except ReplyTooLarge as exc:  # an SDK that lets transport errors through
+                raise PicksegError(self.where, f"{exc} (cut there; is this a chat server?)") from None
             except DeadlineExceeded:
                 timeouts += 1
                 if timeouts > MAX_TIMEOUT_RETRIES or attempt >= self.max_retries:
