@@ -90,10 +90,13 @@ def add_llm_args(parser: argparse.ArgumentParser, multiple: bool = False) -> Non
                    help="longest answer, in tokens (default 400); a truncated JSON answer keeps its "
                         "complete segments")
     g.add_argument("--llm-timeout", type=_positive_float, default=60.0, metavar="S",
-                   help="seconds per HTTP request before it is retried (default 60)")
+                   help="deadline of one request in seconds: connecting, waiting and reading the "
+                        "whole reply (a server that trickles bytes is cut there too; default 60). "
+                        "Replies over 2 MB are cut and refused")
     g.add_argument("--llm-retries", type=_non_negative_int, default=4, metavar="N",
-                   help="retries on 429, 5xx and timeouts, with exponential back-off honouring "
-                        "Retry-After (default 4)")
+                   help="retries on 429, 5xx and refused connections, with exponential back-off "
+                        "honouring Retry-After (default 4); a timed-out request is retried once at "
+                        "most, so with the defaults a hung server is given up after 2 × 60 s + 1 s")
     g.add_argument("--llm-concurrency", type=_positive_int, default=4, metavar="N",
                    help="requests in flight at once when segmenting many recordings (default 4)")
 
