@@ -31,7 +31,7 @@ def load_mat(path: Path) -> Recording:
         try:
             plain = check_mat5(raw, _VARIABLES)
         except LogicalData as exc:
-            raise PicksegError(path, f"{exc.name} is not a numeric array (got booleans)") from None
+            raise _booleans(path, exc) from None
         except MatStructureError as exc:
             raise PicksegError(path, f"not a readable MATLAB v5 file ({exc})") from None
         if plain:  # the common file: plain numeric t and x, already read and checked
@@ -61,6 +61,11 @@ def arrays_to_recording(path: Path, data: dict) -> Recording:
     return build_recording(path, t, x, repairs)
 
 
+def _booleans(path: Path, exc: LogicalData) -> PicksegError:
+    """MATLAB logicals load as uint8 0/1, which would pass for poses: refused as .npz booleans are."""
+    return PicksegError(path, f"{exc.name} is not a numeric array (got booleans)")
+
+
 def _read_streaming(path: Path) -> dict | None:
     """The plain variables of an uncompressed v5 file, read without holding the file in memory."""
     try:
@@ -71,6 +76,8 @@ def _read_streaming(path: Path) -> dict | None:
             size = f.seek(0, 2)
             try:
                 return read_mat5(f, size, _VARIABLES)
+            except LogicalData as exc:
+                raise _booleans(path, exc) from None
             except MatStructureError as exc:
                 raise PicksegError(path, f"not a readable MATLAB v5 file ({exc})") from None
     except OSError as exc:
