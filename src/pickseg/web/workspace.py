@@ -147,8 +147,6 @@ class Workspace:
     # -- listing -------------------------------------------------------------------------------
     def recordings(self) -> list[dict]:
         """Every recording in the root and its non-hidden subfolders (train/, test/) with status."""
-        from ..io import labels_path
-
         corrected = self._corrected_names()
         rows = []
         for path in self._recording_files():
