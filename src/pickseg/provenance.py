@@ -1,7 +1,7 @@
 """What produced an output: the ``"provenance"`` key of every segmentation JSON pickseg writes.
 
 A segmentation is only as good as the method, parameters, preprocessing and training data
-behind it. Each output records them (docs/formats.md, "Provenance"), so a reader can tell two
+behind it. Each output records them (docs/formats.md#provenance), so a reader can tell two
 answers apart and a resumed batch reuses an output only when it was made the same way from the
 same bytes (:func:`same_run`).
 """
