@@ -195,3 +195,20 @@ def test_the_sentence_model_is_asked_for_and_answered_in_the_users_names():
     assert parse_primitives('{"primitives": ["twist"]}', own) == []  # not in the vocabulary: not taken
     assert parse_primitives("First APPROACH_FORWARD, then v1.2. Done.", own) == ["approach_forward", "v1.2"]
     assert parse_primitives("First Twist, then pull.") == ["twist", "pull"]
+
+
+def test_the_feedback_prompt_lists_the_labels_of_its_corrections_too():
+    from pickseg.feedback.store import Correction
+    from pickseg.segmenters.default_examples import default_examples
+    from pickseg.segmenters.llm.prompt import PromptBuilder
+
+    examples = default_examples()[:10]
+    ex = examples[0]
+    fix = Correction.from_motion(ex.motion, Segmentation([Segment("reach_out", 0, len(ex.motion) - 1)],
+                                                         len(ex.motion), ex.motion.rate_hz))
+    assert PromptBuilder("feedback", examples=examples).vocabulary == LABELS
+    builder = PromptBuilder("feedback", examples=examples, corrections=[fix])
+    assert builder.vocabulary == ("pull", "reach_out", "slide", "swing", "tilt", "twist")
+    system = builder.build(ex.motion)[0]["content"]
+    assert "reach_out" in system.split("\n")[0]  # the role names it among the primitives
+    assert builder.answer_labels[-1] == NONE

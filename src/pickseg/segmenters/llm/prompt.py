@@ -52,12 +52,13 @@ class Prompt:
     notes: list[str]
 
 
-def prompt_vocabulary(approach: str, examples: Sequence[Example] = ()) -> tuple[str, ...]:
-    """The primitives a prompt lists: Table I's five for approach A or when the examples name
-    only those, else the examples' own (sorted)."""
+def prompt_vocabulary(approach: str, examples: Sequence[Example] = (), corrections: Sequence = ()) -> tuple[str, ...]:
+    """The primitives a prompt lists: Table I's five for approach A or when the examples (and
+    corrections, for feedback) name only those, else their own (sorted)."""
     if check_approach(approach) == "A":
         return LABELS
-    names = vocabulary_of(lab for ex in examples for lab in ex.truth.labels)
+    names = vocabulary_of([*(lab for ex in examples for lab in ex.truth.labels),
+                           *(lab for c in corrections for lab in c.correct.labels)])
     return LABELS if set(names) <= set(LABELS) else names
 
 
@@ -103,7 +104,7 @@ class PromptBuilder:
         self.examples = _by_label(examples) if self.approach in _SHOWS_EXAMPLES else {}
         self.corrections = list(corrections) if self.approach == "feedback" else []
         self.per_label = per_label
-        self.vocabulary = prompt_vocabulary(self.approach, examples)
+        self.vocabulary = prompt_vocabulary(self.approach, examples, self.corrections)
         self.answer_labels = answer_labels(self.vocabulary)
         self.vocabulary_notes: list[str] = []
         if self.approach in _SHOWS_EXAMPLES and not any(self.examples.values()):

@@ -155,6 +155,7 @@ class LLMSegmenter(Segmenter):
                     corrections = FeedbackStore(self.feedback_path).list()
                 self._builder = PromptBuilder(approach, self.encoding, Templates(self.prompt_dir),
                                               self.examples_, corrections or (), self.per_label)
+                self.vocabulary_ = self._builder.vocabulary
             return self._backend, self._builder
 
     def _log(self) -> CallLog:

@@ -92,6 +92,8 @@ async function openRecording(path) {
   $("empty").hidden = true; $("view").hidden = false;
   $("rec-name").textContent = rec.path;
   if (rec.repairs.length) notice(`${rec.path}: repaired ${rec.repairs.join("; ")}`);
+  const instruction = $("param-instruction");
+  if (instruction) instruction.placeholder = instructionHint();  // in this recording's own names
   renderAll();
   renderList();
 }
@@ -173,7 +175,10 @@ function splitAtCursor() {
 
 async function applyText() {
   const text = $("text").value.trim();
-  if (!text) return showError("type a segmentation, e.g. twist (Index 0–62), pull (Index 63–170)");
+  if (!text) {
+    const [a, b] = ownNames() || ["twist", "pull"], last = S.rec.n_samples - 1, cut = Math.floor(last / 2);
+    return showError(`type a segmentation, e.g. ${a} (Index 0–${cut}), ${b} (Index ${cut + 1}–${last})`);
+  }
   const seg = await api("/api/parse", { path: S.rec.path, text });
   if (seg.notes && seg.notes.length) notice(`text repaired: ${seg.notes.join("; ")}`);
   change((e) => { e.segments = copySegs(seg.segments); });
@@ -198,13 +203,26 @@ function renderMethods() {
   renderParams();
 }
 
+// two of the recording's own primitives when its labels are not Table I's (for the examples shown)
+function ownNames() {
+  const own = ((S.rec && S.rec.labels) || []).filter((l) => l !== "none");
+  const table1 = ["pull", "slide", "swing", "tilt", "twist"];
+  if (!own.length || own.every((l) => table1.includes(l))) return null;
+  return [own[0], own[1 % own.length]];
+}
+
+function instructionHint() {
+  const own = ownNames();
+  return own ? `e.g. ${own[0]}, then ${own[1]}` : "e.g. twist it, then pull it off";
+}
+
 function paramInputs(method, idPrefix) {
   const spec = S.info.methods[method], out = [];
   for (const [name, p] of Object.entries(spec)) {
     const id = `${idPrefix}-${name}`;
     const input = p.choices
       ? el("select", { id }, ...p.choices.map((c) => el("option", { value: c, textContent: c, selected: c === p.default })))
-      : el("input", { id, type: "text", value: p.default, placeholder: name === "instruction" ? "e.g. twist it, then pull it off" : name });
+      : el("input", { id, type: "text", value: p.default, placeholder: name === "instruction" ? instructionHint() : name });
     out.push(el("label", { htmlFor: id, textContent: `${name} ` }), input);
   }
   return out;
