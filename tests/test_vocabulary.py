@@ -208,7 +208,7 @@ def test_the_feedback_prompt_lists_the_labels_of_its_corrections_too():
                                                          len(ex.motion), ex.motion.rate_hz))
     assert PromptBuilder("feedback", examples=examples).vocabulary == LABELS
     builder = PromptBuilder("feedback", examples=examples, corrections=[fix])
-    assert builder.vocabulary == ("pull", "reach_out", "slide", "swing", "tilt", "twist")
+    assert builder.vocabulary == ("pull", "reach_out", "slide")  # the ten examples show pull and slide
     system = builder.build(ex.motion)[0]["content"]
     assert "reach_out" in system.split("\n")[0]  # the role names it among the primitives
     assert builder.answer_labels[-1] == NONE
