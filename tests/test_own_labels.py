@@ -155,3 +155,12 @@ def test_guided_on_real_runs_takes_the_annotators_names_from_the_sentence(datase
     # pauses (none, or the taught idle) may sit between the instructed units and after them
     units = [s["label"] for s in segs if s["label"] not in ("none", "idle")]
     assert units == ["approach_forward", "move_obj_table", "move_to_rest_right"]
+
+
+
+def test_explain_says_a_none_segment_is_none_of_the_learned_primitives(dataset):
+    done = _cli("segment", dataset / "test" / "subject1_run7.csv", "--examples", dataset / "train", "--explain")
+    assert done.returncode == 0, done.stderr
+    assert "'none' is not one of" not in done.stdout
+    assert "the method found it to be none of the primitives it knows" in done.stdout
+    assert "'approach_forward' is not one of Table I's primitives (learned from examples)" in done.stdout

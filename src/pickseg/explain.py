@@ -99,6 +99,8 @@ def _reason(ev: SegmentEvidence) -> str:
         where, name = (f"along x ({x:.0%})", "pull") if x >= yz else (f"in the y–z plane ({yz:.0%})", "slide")
         reading = f"translation dominates ({1 - ev.rotation:.0%}), {where}: Table I says {name}"
     best = max(ev.table1, key=ev.table1.get)
+    if ev.label == "none":
+        return f"{reading}; the method found it to be none of the primitives it knows"
     if ev.label not in ev.table1:
         return f"{reading}; '{ev.label}' is not one of Table I's primitives (learned from examples)"
     if ev.label == best:
