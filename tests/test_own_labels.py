@@ -157,7 +157,6 @@ def test_guided_on_real_runs_takes_the_annotators_names_from_the_sentence(datase
     assert units == ["approach_forward", "move_obj_table", "move_to_rest_right"]
 
 
-
 def test_explain_says_a_none_segment_is_none_of_the_learned_primitives(dataset):
     done = _cli("segment", dataset / "test" / "subject1_run7.csv", "--examples", dataset / "train", "--explain")
     assert done.returncode == 0, done.stderr
