@@ -1,7 +1,8 @@
 """Every shell command in the README runs as written, in order, in a fresh folder.
 
-``pickseg`` and ``python`` resolve to this checkout; ``scripts/`` is the checkout's. Skipped, and
-why: installing (``pip install``, ``bash scripts/…``: that is what this suite runs in), the page
+``pickseg`` and ``python`` resolve to this checkout; ``scripts/`` is the checkout's, and
+``../shared`` the project's shared data beside it (commands that read it are skipped where it is
+absent, as in a lone clone). Skipped too, and why: installing (``pip install``, ``bash scripts/…``: that is what this suite runs in), the page
 server (``pickseg serve`` runs until stopped) and language-model calls (``--llm``: a model file
 or a network server; their own tests cover them). A comment ``# → TEXT`` after a command that
 prints the paper's form must be exactly what it printed.
@@ -29,6 +30,7 @@ def readme_commands() -> list[str]:
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     lines = []
     for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
+        block = re.sub(r"\\\n\s*", " ", block)  # a command continued with a backslash is one command
         lines += [ln.strip() for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("#")]
     return lines
 
@@ -61,12 +63,15 @@ def test_every_readme_command_runs_verbatim(tmp_path):
     work = tmp_path / "clone"
     work.mkdir()
     (work / "scripts").symlink_to(ROOT / "scripts")
+    shared = ROOT.parent / "shared"
+    if shared.is_dir():
+        (tmp_path / "shared").symlink_to(shared)
     env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ['PATH']}", MPLBACKEND="Agg",
                PYTHONPATH=str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""),
                PICKSEG_HOME=str(tmp_path / "home"))
     ran = 0
     for line in readme_commands():
-        if any(p.search(line) for p in SKIP):
+        if any(p.search(line) for p in SKIP) or ("../shared/" in line and not shared.is_dir()):
             continue
         command, comment = _split_comment(line)
         res = subprocess.run(["bash", "-c", command], cwd=work, env=env, capture_output=True, text=True,
