@@ -237,3 +237,41 @@ def test_evaluation_view(page, tmp_path):
     shot(pg, "evaluation.png", tmp_path)
     pg.click("#tab-review")
     assert not pg.js_errors
+
+
+def test_own_labels_in_the_drop_down_colours_and_hints(tmp_path):
+    """A folder of real runs labelled with the annotators' own names: the page offers those."""
+    from _paths import PNP_MOCAP
+
+    from pickseg.web.app import create_app
+
+    if not (PNP_MOCAP / "subject1_run1.csv").is_file():
+        pytest.skip(f"the shared real recordings are not at {PNP_MOCAP}")
+    for name in ("subject1_run1", "subject1_run4"):
+        for suffix in (".csv", ".labels.json"):
+            shutil.copy(PNP_MOCAP / f"{name}{suffix}", tmp_path / f"{name}{suffix}")
+    own = sorted({s["label"] for n in ("subject1_run1", "subject1_run4")
+                  for s in json.loads((tmp_path / f"{n}.labels.json").read_text())["segments"]})
+    with LiveServer(create_app(tmp_path)) as live, playwright_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+        pg = browser.new_page(viewport={"width": 1400, "height": 1000})
+        errors: list[str] = []
+        pg.on("pageerror", lambda e: errors.append(str(e)))
+        pg.goto(live.url)
+        pg.wait_for_selector("body[data-ready='1']")
+        pg.locator("#recordings li[data-path='subject1_run1.csv']").click()
+        pg.wait_for_function("() => document.querySelectorAll('#segments tbody tr').length > 0")
+        options = pg.evaluate("""() => [...document.querySelector('#segments tbody tr select.seg-label').options]
+                                 .map(o => o.value)""")
+        assert options == own + ["none"]
+        labels = [s[0] for s in table_segments(pg)]
+        assert labels[:3] == ["approach_forward", "none", "move_obj_table"]  # the gap is a none segment
+        colours = pg.evaluate("() => S.colors")
+        assert set(labels) <= set(colours) and len({colours[lab] for lab in set(labels)}) == len(set(labels))
+        pg.select_option("#method", "guided")
+        pg.locator("#recordings li[data-path='subject1_run4.csv']").click()
+        pg.wait_for_function("() => S.rec && S.rec.path === 'subject1_run4.csv'")
+        hint = pg.get_attribute("#param-instruction", "placeholder")
+        assert hint.startswith(f"e.g. {own[0]}, then ")
+        assert not errors, errors
+        browser.close()
