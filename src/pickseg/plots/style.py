@@ -158,8 +158,7 @@ def save(fig, path: str | Path, dpi: int = DPI) -> Path:
 
     path = Path(path)
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png", bbox_inches="tight",
-                pad_inches=0.08)
+    fig.savefig(buf, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
     return atomic_write_bytes(path, buf.getvalue())
 
 

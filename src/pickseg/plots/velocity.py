@@ -106,4 +106,9 @@ def plot_motion(
     index_axis.set_xlabel(f"sample index at {rate:g} Hz", fontsize=8)
     index_axis.tick_params(labelsize=7)
     fig.suptitle(title if title is not None else motion.name, fontsize=10, x=0.01, ha="left")
+    # fixed margins in inches (a tight bounding box would render the figure twice): room for the
+    # two-line panel labels on the left, the legends on the right, title and index axis on top
+    width, height = fig.get_size_inches()
+    fig.subplots_adjust(left=0.95 / width, right=1 - 1.45 / width, top=1 - 0.85 / height,
+                        bottom=0.55 / height)
     return save(fig, path)
