@@ -382,17 +382,19 @@ def test_evaluate_out_is_a_file(tmp_path, capsys):
               afile, "must be a directory")
 
 
-@pytest.mark.parametrize("doc", [deep_json(), "[" + "9" * 5000 + "]", '{"a": ' + "1" * 5000 + ".5e3}"])
-def test_json_everywhere_has_limits(rec, tmp_path, capsys, doc):
+@pytest.mark.parametrize("doc, why", [(deep_json(), "nested"), ("[" + "9" * 5000 + "]", "number of 5000"),
+                                       ('{"a": ' + "1" * 5000 + ".5e3}", "number of 5004")])
+def test_json_everywhere_has_limits(rec, tmp_path, capsys, doc, why):
     bad = tmp_path / "bad.json"
     bad.write_text(doc)
-    one_error(cli(capsys, "segment", rec, "--model", bad), bad)
-    one_error(cli(capsys, "segment", rec, "--frame", bad), bad)  # the frame file, not the recording
-    one_error(cli(capsys, "feedback", "add", rec, "--labels", bad, "--store", tmp_path / "s.sqlite3"), bad)
-    one_error(cli(capsys, "plot", rec, "--segments", bad, "-o", tmp_path / "p.png"), bad)
+    one_error(cli(capsys, "segment", rec, "--model", bad), bad, why)
+    one_error(cli(capsys, "segment", rec, "--frame", bad), bad, why)  # the frame file, not the recording
+    one_error(cli(capsys, "feedback", "add", rec, "--labels", bad, "--store", tmp_path / "s.sqlite3"), bad, why)
+    one_error(cli(capsys, "plot", rec, "--segments", bad, "-o", tmp_path / "p.png"), bad, why)
     side = rec.with_name("seq_01.labels.json")
     side.write_text(doc)
-    one_error(cli(capsys, "segment", rec, "--examples", tmp_path), side)
+    one_error(cli(capsys, "segment", rec, "--examples", tmp_path), side, why)
+    one_error(cli(capsys, "fit", tmp_path, "-o", tmp_path / "m.json"), side, why)
 
 
 def test_evaluate_reports_a_deep_sidecar_and_scores_the_rest(tmp_path, capsys):
@@ -607,10 +609,16 @@ def test_equal_time_stamps_are_named(tmp_path, capsys):
     one_error(cli(capsys, "segment", tmp_path / "e.mat"), tmp_path / "e.mat", "all 1000 samples have the same time stamp")
 
 
-def test_fifo_is_reported_as_such(tmp_path, capsys):
+def test_fifo_is_reported_as_such(rec, tmp_path, capsys):
     fifo = tmp_path / "pipe.mat"
     os.mkfifo(fifo)
     one_error(cli(capsys, "segment", fifo), fifo, "is a FIFO")
+    frame = tmp_path / "frame.json"
+    os.mkfifo(frame)  # none of these may block on the pipe
+    one_error(cli(capsys, "segment", rec, "--frame", frame), frame, "not a regular file")
+    one_error(cli(capsys, "segment", rec, "--model", frame), frame, "not a regular file")
+    one_error(cli(capsys, "feedback", "add", rec, "--labels", frame, "--store", tmp_path / "s.sqlite3"), frame,
+              "not a regular file")
 
 
 # ---- fuzz: corrupt files, bounded in time

@@ -108,7 +108,7 @@ def _add(args) -> int:
     else:
         from ..io import read_labels
 
-        truth = read_labels(args.labels, n, motion.rate_hz)
+        truth = read_labels(args.labels, n, motion.rate_hz, as_given=True)  # the file named, whatever its name
         if truth is None:
             raise PicksegError(args.labels, "no labels in this file")
     answer, approach = args.answer, args.approach

@@ -30,13 +30,14 @@ def labels_path(rec_path: str | Path) -> Path:
     return rec_path.with_name(rec_path.stem + SUFFIX) if rec_path.suffix else rec_path.with_name(rec_path.name + SUFFIX)
 
 
-def read_label_spans(path: str | Path) -> list[tuple[str, float, float]] | None:
+def read_label_spans(path: str | Path, as_given: bool = False) -> list[tuple[str, float, float]] | None:
     """The validated (label, start_s, end_s) spans of a sidecar, or None when there is none.
 
-    ``path`` may be the recording or its sidecar.
+    ``path`` may be the recording or its sidecar; ``as_given``: ``path`` is the labels file
+    itself, whatever its name (``feedback add --labels FILE``), and must exist.
     """
-    side = labels_path(path)
-    if not side.exists():
+    side = Path(path) if as_given else labels_path(path)
+    if not as_given and not side.exists():
         return None
     doc = load_file(side, "labels file")
     if not isinstance(doc, dict) or not isinstance(doc.get("segments"), list):
@@ -55,27 +56,28 @@ def read_label_spans(path: str | Path) -> list[tuple[str, float, float]] | None:
     return spans
 
 
-def read_labels(path: str | Path, n_samples: int, rate_hz: float) -> Segmentation | None:
+def read_labels(path: str | Path, n_samples: int, rate_hz: float, as_given: bool = False) -> Segmentation | None:
     """The sidecar of ``path`` as a Segmentation at ``rate_hz`` over ``n_samples``, or None.
 
     Gaps become ``none`` segments. A segment that ends past the recording is refused (the labels
     belong to a longer recording, or another one); the tolerance is one and a half sample
     periods after the last processed sample, since the true end lies up to one period after it.
     """
-    spans = read_label_spans(path)
+    spans = read_label_spans(path, as_given)
     if spans is None:
         return None
+    side = Path(path) if as_given else labels_path(path)
     last_s = (n_samples - 1) / rate_hz
     for i, (label, _, end) in enumerate(spans):
         if end > last_s + 1.5 / rate_hz:
-            raise PicksegError(labels_path(path), f"segment {i} ({label}) ends at {end} s, past the end of the "
-                                                  f"recording ({last_s:.6g} s)")
+            raise PicksegError(side, f"segment {i} ({label}) ends at {end} s, past the end of the "
+                                     f"recording ({last_s:.6g} s)")
     rec = Path(path)
     name = rec.name[: -len(SUFFIX)] if rec.name.endswith(SUFFIX) else rec.name
     try:
         return Segmentation.from_times(spans, n_samples, rate_hz, method="truth", recording=name)
     except ValueError as exc:
-        raise PicksegError(labels_path(path), str(exc)) from None
+        raise PicksegError(side, str(exc)) from None
 
 
 def labels_json(segmentation: Segmentation) -> str:

@@ -98,6 +98,8 @@ def _read_frame_file(spec: str) -> tuple[np.ndarray, np.ndarray]:
         raise PicksegError(spec, "no such file")
     if path.is_dir():
         raise PicksegError(spec, "is a directory")
+    if not path.is_file():  # a FIFO would block the read forever
+        raise PicksegError(spec, "is not a regular file (a FIFO, socket or device)")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:

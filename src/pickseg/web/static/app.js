@@ -221,7 +221,7 @@ function paramInputs(method, idPrefix) {
   for (const [name, p] of Object.entries(spec)) {
     const id = `${idPrefix}-${name}`;
     const input = p.choices
-      ? el("select", { id }, ...p.choices.map((c) => el("option", { value: c, textContent: c, selected: c === p.default })))
+      ? el("select", { id }, ...p.choices.map((c) => el("option", { value: c, textContent: c || "(default)", selected: c === p.default })))
       : el("input", { id, type: "text", value: p.default, placeholder: name === "instruction" ? instructionHint() : name });
     out.push(el("label", { htmlFor: id, textContent: `${name} ` }), input);
   }
