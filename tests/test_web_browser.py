@@ -239,7 +239,7 @@ def test_evaluation_view(page, tmp_path):
     assert not pg.js_errors
 
 
-def test_own_labels_in_the_drop_down_colours_and_hints(tmp_path):
+def test_own_labels_in_the_drop_down_colours_and_hints(page, tmp_path):
     """A folder of real runs labelled with the annotators' own names: the page offers those."""
     from _paths import PNP_MOCAP
 
@@ -252,9 +252,8 @@ def test_own_labels_in_the_drop_down_colours_and_hints(tmp_path):
             shutil.copy(PNP_MOCAP / f"{name}{suffix}", tmp_path / f"{name}{suffix}")
     own = sorted({s["label"] for n in ("subject1_run1", "subject1_run4")
                   for s in json.loads((tmp_path / f"{n}.labels.json").read_text())["segments"]})
-    with LiveServer(create_app(tmp_path)) as live, playwright_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
-        pg = browser.new_page(viewport={"width": 1400, "height": 1000})
+    with LiveServer(create_app(tmp_path)) as live:  # a second tab of the module's browser
+        pg = page.context.browser.new_page(viewport={"width": 1400, "height": 1000})
         errors: list[str] = []
         pg.on("pageerror", lambda e: errors.append(str(e)))
         pg.goto(live.url)
@@ -274,4 +273,4 @@ def test_own_labels_in_the_drop_down_colours_and_hints(tmp_path):
         hint = pg.get_attribute("#param-instruction", "placeholder")
         assert hint.startswith(f"e.g. {own[0]}, then ")
         assert not errors, errors
-        browser.close()
+        pg.close()
