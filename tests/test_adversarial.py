@@ -231,7 +231,9 @@ SAVE = {"path": "test/seq_02.mat", "segments": [{"label": "twist", "start": 0, "
 def test_state_folder_linking_out_is_refused(served):
     outside = served.parent / "outside"
     (served / ".pickseg").symlink_to(outside, target_is_directory=True)
-    r = page(served).post("/api/save", json=SAVE)
+    client = page(served)
+    assert len(client.get("/api/recordings").json()["recordings"]) == 2  # still listed
+    r = client.post("/api/save", json=SAVE)
     assert r.status_code == 403 and ".pickseg" in r.json()["error"] and "symlink" in r.json()["error"]
     assert list(outside.iterdir()) == []
     assert not (served / "test" / "seq_02.labels.json").exists()  # refused before anything is written
@@ -491,8 +493,11 @@ def test_resume_redoes_junk(rec, tmp_path, capsys, junk):
     target = out / "seq_01.json"
     if junk == "DIR":
         target.mkdir()
-        code, lines, _ = cli(capsys, "segment", rec, "--method", "rules", "--out", out)
+        other = write_rec(tmp_path / "seq_02.mat")
+        code, lines, _ = cli(capsys, "segment", rec, other, "--method", "rules", "--out", out)
         one_error((code, [ln for ln in lines if "error" in ln]), target, "is a directory")
+        assert "1 segmented, 0 already done, 1 failed" in lines[-1]  # the other one is still written
+        assert (out / "seq_02.json").is_file()
         return
     target.write_text(junk)
     code, lines, _ = cli(capsys, "segment", rec, "--method", "rules", "--out", out)

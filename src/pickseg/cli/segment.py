@@ -258,8 +258,11 @@ def run(args: argparse.Namespace) -> int:
         for note in cap_notes(batch_notes.keep(path, notes)):
             warn(f"{path}: {note}")
         if out_dir is not None:
-            ensure_dir(out_dir, "--out")
-            outcome = _commit(out_dir / f"{path.stem}.json", doc, seen[path], path, prov)
+            try:  # one output that cannot be written (a folder in its place) must not end the batch
+                ensure_dir(out_dir, "--out")
+                outcome = _commit(out_dir / f"{path.stem}.json", doc, seen[path], path, prov)
+            except PicksegError as exc:
+                outcome = str(exc)
             if outcome == "written":
                 written += 1
             elif outcome == "done":

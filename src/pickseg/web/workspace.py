@@ -179,7 +179,10 @@ class Workspace:
         return files
 
     def _corrected_names(self) -> set[str]:
-        if not self._store_path(create=False).is_file():
+        try:
+            if not self._store_path(create=False).is_file():
+                return set()
+        except PathRefused:  # a store that leads out is refused where it is used, not in the list
             return set()
         return {c.recording for c in self._store().list()}
 
