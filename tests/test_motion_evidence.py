@@ -230,3 +230,17 @@ def test_a_rest_takes_the_taught_pause_label_and_none_is_kept_for_the_rest():
     assert named == ["reach", "idle", "lift", "back"]
     kept = [lab for lab, _, _ in SegmentModel(name_pauses=None).fit(recs).decode(motion)]
     assert kept == ["reach", NONE, "lift", "back"]
+
+
+def test_a_mirrored_task_is_read_mirrored_and_a_familiar_one_is_not_searched():
+    from pickseg.segmenters.segment_model import _yawed
+
+    rng = np.random.default_rng(9)
+    model = SegmentModel().fit([task(rng) for _ in range(6)])
+    motion, _ = task(rng)
+    other_hand = _yawed(motion, 0.0, np.array([0.0, 0.0, 1.0]), mirrored=True)
+    assert [lab for lab, _, _ in model.decode(other_hand)] == ["reach", NONE, "lift", "back"]
+    assert model.frame_mirrored_
+    model.decode(motion)
+    assert not model.frame_mirrored_ and model.frame_yaw_ == 0.0
+    assert model.score_ >= model.frame_search_below * model.typical_score_per_s_ * len(motion) / RATE

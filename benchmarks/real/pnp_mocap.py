@@ -233,6 +233,11 @@ def main(argv=None) -> int:
             test = [(p.stem, *load_run(p, **kw)) for p in paths]
             res, _ = loro(runs, test_runs=test)
             print(row(name, res))
+        from pickseg.segmenters.segment_model import _yawed
+
+        mirrored = [(n, _yawed(m, 30.0, np.array([0.0, 0.0, 1.0]), mirrored=True), s) for n, m, s in runs]
+        res, _ = loro(runs, test_runs=mirrored)
+        print(row("mirrored (the other hand) and turned 30°", res))
     print(f"\n({time.perf_counter() - t0:.0f} s)")
     return 0
 

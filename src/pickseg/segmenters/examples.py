@@ -172,9 +172,9 @@ class ExamplesSegmenter(FrameSegmenter):
         result = Segmentation([Segment(lab, a, b, round(c, 4)) for (lab, a, b), c in zip(segs, conf)],
                               n_samples=len(motion), rate_hz=motion.rate_hz, method=self.name,
                               recording=motion.name)
-        if model.frame_yaw_:
-            result.notes.append(f"read with the lab frame turned {model.frame_yaw_:+.0f}° about the vertical "
-                                "(the examples' frame explains it better that way)")
+        if model.frame_yaw_ or model.frame_mirrored_:
+            how = f"turned {model.frame_yaw_:+.0f}° about the vertical" + (", mirrored" if model.frame_mirrored_ else "")
+            result.notes.append(f"read with the lab frame {how} (the examples' frame explains it better that way)")
         return result
 
     def _check_fitted(self) -> None:

@@ -215,9 +215,11 @@ class SegmentModel:
         ``none_rate`` is how often one follows a unit (None: never answer none untaught).
     name_pauses: a rest decoded as ``none`` takes a taught pause label (``idle``) that explains
         it within this much log-likelihood of ``none`` (None: keep ``none``).
-    frame_search, frame_margin: turns (degrees about the vertical) under which a recording is
-        also read, and how much better (log-likelihood per second) a turned reading must
-        explain it to be taken.
+    frame_search, frame_margin, frame_search_below: turns (degrees about the vertical) under
+        which a recording is also read, plain and mirrored; how much better (log-likelihood per
+        second) a turned reading must explain it to be taken; and the search is made only when
+        the recording as recorded scores below ``frame_search_below`` × what the model scores
+        on its own sequences.
     """
 
     span_weight: float = 0.5
@@ -234,6 +236,7 @@ class SegmentModel:
     angular_weight: float = 0.0
     frame_search: tuple[float, ...] = (0.0, 45.0, 90.0, 135.0, 180.0, -135.0, -90.0, -45.0)
     frame_margin: float = 5.0
+    frame_search_below: float = 0.8
     none_threshold: float | None = 8.0
     none_rate: float = 0.05
     name_pauses: float | None = 10.0
@@ -369,6 +372,11 @@ class SegmentModel:
             P[:, col] = self.none_rate
             self.log_P_ = np.log(P)
         self.vertical_ = np.array([0.0, 0.0, 1.0])
+        # how well the model explains its own sequences (a few), per second: a recording read far
+        # worse than that may be in another frame, and only then is the frame searched
+        seqs_in = [m for m, spans in recordings if sum(x.label not in self._pause for x in spans) >= 2][:3]
+        self.typical_score_per_s_ = (float(np.median([self._viterbi(m)[1] * m.rate_hz / len(m) for m in seqs_in]))
+                                     if seqs_in else None)
         return self
 
     def _cut_type(self, a: str, b: str) -> str:
@@ -441,15 +449,20 @@ class SegmentModel:
             if unknown or not sequence:
                 raise ValueError(f"cannot align to {', '.join(unknown) or 'an empty sequence'}")
         segs, best = self._viterbi(motion, sequence)
-        self.frame_yaw_, read = 0.0, motion
-        margin = self.frame_margin * len(motion) / motion.rate_hz
-        for deg in self.frame_search:
-            if deg == 0:
-                continue
-            turned = _yawed(motion, deg, self.vertical_)
-            cand, score = self._viterbi(turned, sequence)
-            if score > best + margin:
-                segs, best, self.frame_yaw_, read = cand, score, float(deg), turned
+        self.frame_yaw_, self.frame_mirrored_, read = 0.0, False, motion
+        seconds = len(motion) / motion.rate_hz
+        typical = getattr(self, "typical_score_per_s_", None)
+        if not (typical and best >= self.frame_search_below * typical * seconds):
+            margin = self.frame_margin * seconds
+            for mirrored in (False, True):
+                for deg in self.frame_search:
+                    if deg == 0 and not mirrored:
+                        continue
+                    turned = _yawed(motion, deg, self.vertical_, mirrored)
+                    cand, score = self._viterbi(turned, sequence)
+                    if score > best + margin:
+                        segs, best, read = cand, score, turned
+                        self.frame_yaw_, self.frame_mirrored_ = float(deg), mirrored
         self.score_ = best
         if self.name_pauses is not None:
             segs = self._name_pauses(read, segs)
@@ -638,13 +651,15 @@ class SegmentModel:
             "bg_span": self.bg_span_.to_dict(), "bg_cut": self.bg_cut_.to_dict(),
             "span_models": {k: g.to_dict() for k, g in self.span_models_.items()},
             "cut_models": {k: g.to_dict() for k, g in self.cut_models_.items()},
-            "vertical": self.vertical_.tolist(), "span_bias": self.span_bias_, "pause_level": self.pause_level_, "min_duration_s": self.min_duration_s_, "max_duration_s": self.max_duration_s_,
+            "vertical": self.vertical_.tolist(), "span_bias": self.span_bias_,
+            "typical_score_per_s": self.typical_score_per_s_, "pause_level": self.pause_level_, "min_duration_s": self.min_duration_s_, "max_duration_s": self.max_duration_s_,
             "log_T": self.log_T_.tolist(), "log_P": self.log_P_.tolist(),
             "params": {"span_weight": self.span_weight, "cut_weight": self.cut_weight,
                        "transition_weight": self.transition_weight, "pause_speed": self.pause_speed,
                        "disabled": list(self.disabled), "angular_weight": self.angular_weight,
                        "pause_levels": list(self.pause_levels), "frame_search": list(self.frame_search),
-                       "frame_margin": self.frame_margin, "none_threshold": self.none_threshold,
+                       "frame_margin": self.frame_margin, "frame_search_below": self.frame_search_below,
+                       "none_threshold": self.none_threshold,
                        "none_rate": self.none_rate, "name_pauses": self.name_pauses},
         }
 
@@ -666,6 +681,8 @@ class SegmentModel:
         self.pause_level_ = float(d["pause_level"])
         self.vertical_ = np.asarray(d["vertical"], float)
         self.span_bias_ = {k: float(v) for k, v in d.get("span_bias", {}).items()}
+        typical = d.get("typical_score_per_s")
+        self.typical_score_per_s_ = None if typical is None else float(typical)
         self.min_duration_s_ = {k: float(v) for k, v in d["min_duration_s"].items()}
         self.max_duration_s_ = {k: float(v) for k, v in d["max_duration_s"].items()}
         self.log_T_ = np.asarray(d["log_T"], float)
@@ -684,6 +701,15 @@ class _Emissions:
     def __init__(self, cum, models, bg, cols, weight, dmin, dmax, D, m, bias) -> None:
         self.cum, self.models, self.bg, self.cols, self.weight = cum, models, bg, cols, weight
         self.bias = bias
+        # every label's log density minus the background's as two matrix products:
+        # −½ Σ (x−μ)²/σ² + log σ²  =  x²·a + x·b + c
+        inv = np.array([1.0 / g.var for g in models])  # (K, F)
+        mu = np.array([g.mean for g in models])
+        inv_bg, mu_bg = 1.0 / bg.var, bg.mean
+        self._a = (-0.5 * (inv - inv_bg[None, :])).T
+        self._b = (inv * mu - (inv_bg * mu_bg)[None, :]).T
+        self._c = (-0.5 * ((inv * mu * mu).sum(1) + np.log(np.array([g.var for g in models])).sum(1))
+                   + 0.5 * ((inv_bg * mu_bg * mu_bg).sum() + np.log(bg.var).sum()))
         self.dmin, self.dmax, self.D, self.m = dmin, dmax, D, m
         self.lo = self.hi = 1
         self.block = None
@@ -702,22 +728,29 @@ class _Emissions:
         valid = starts >= 0
         out = np.full((len(ends), len(self.models)), NEG)
         x = self.cum.features(starts[valid], ends[valid])[:, self.cols]
-        ref = self.bg.logpdf(x)
-        ll = np.stack([g.logpdf(x) - ref for g in self.models], axis=1) * self.weight + self.bias
+        ll = ((x * x) @ self._a + x @ self._b + self._c) * self.weight + self.bias
         dv = d[valid][:, None]
         out[valid] = np.where((dv >= self.dmin[None, :]) & (dv <= self.dmax[None, :]), ll, NEG)
         self.block = out.reshape(t1 - t0, self.D, len(self.models))
         self.lo, self.hi = t0, t1
 
 
-def _yawed(motion: Motion, deg: float, axis: np.ndarray) -> Motion:
-    """``motion`` with its velocities turned by ``deg`` about ``axis`` (a unit vector)."""
+def _yawed(motion: Motion, deg: float, axis: np.ndarray, mirrored: bool = False) -> Motion:
+    """``motion`` with its velocities turned by ``deg`` about ``axis`` (a unit vector), after
+    a mirror through a plane holding that axis when ``mirrored`` (the other hand doing the task:
+    the angular velocity, an axial vector, flips with it)."""
     from dataclasses import replace as _replace
 
     from ..preprocess.quaternion import from_axis_angle, to_matrix
 
-    R = to_matrix(from_axis_angle(np.asarray(axis, float)[None], np.deg2rad([deg])))[0]
-    return _replace(motion, v=np.asarray(motion.v) @ R.T, w=np.asarray(motion.w) @ R.T)
+    axis = np.asarray(axis, float)
+    R = to_matrix(from_axis_angle(axis[None], np.deg2rad([deg])))[0]
+    if mirrored:
+        side = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+        side /= np.linalg.norm(side)
+        R = R @ (np.eye(3) - 2.0 * np.outer(side, side))
+    sign = -1.0 if mirrored else 1.0
+    return _replace(motion, v=np.asarray(motion.v) @ R.T, w=sign * (np.asarray(motion.w) @ R.T))
 
 
 def _sub(g: _Gauss, cols: np.ndarray) -> _Gauss:
