@@ -678,3 +678,13 @@ def test_fuzz_corrupt_files_only_ever_refused_plainly(tmp_path):
                 assert "\n" not in str(exc) and str(exc).startswith(str(f))
             tried += 1
     assert tried >= 40  # the budget ran mutants of every kind, not one slow file
+
+
+def test_model_replies_and_manifests_beyond_json_limits_are_no_crash(tmp_path, capsys):
+    from pickseg.segmenters.llm.instruction import parse_primitives
+
+    assert parse_primitives('{"primitives": ' + deep_json() + "} twist it, then pull it") == ["twist", "pull"]
+    out = tmp_path / "ds"
+    out.mkdir()
+    (out / "dataset.json").write_text(deep_json())
+    one_error(cli(capsys, "synth", out), out / "dataset.json", "not a pickseg synth manifest")

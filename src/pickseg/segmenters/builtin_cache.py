@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.jsonsafe import loads
+
 CACHE_FORMAT = "pickseg-builtin-model/1"
 
 
@@ -63,7 +65,7 @@ def load_builtin(segmenter) -> bool:
     if path is None or not path.is_file():
         return False
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = loads(path.read_bytes())  # a damaged cache is refitted, never a crash
         if doc.get("format") != CACHE_FORMAT or doc.get("key") != path.stem:
             return False
         state = {name: _decode(value) for name, value in doc["state"].items()}

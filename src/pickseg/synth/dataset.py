@@ -19,6 +19,7 @@ import scipy.io
 from .. import __version__
 from ..errors import PicksegError
 from ..io.atomic import atomic_write_bytes, atomic_write_text
+from ..io.jsonsafe import loads
 from ..io.labels import labels_path
 from ..types import LABELS, Recording
 from .sequence import Span, random_sequence, simulate
@@ -129,7 +130,7 @@ def _previous_files(out: Path) -> set[str]:
     manifest = out / MANIFEST
     if manifest.is_file():
         try:
-            return set(json.loads(manifest.read_text(encoding="utf-8")).get("sequences", {}))
+            return set(loads(manifest.read_bytes()).get("sequences", {}))
         except (OSError, ValueError, AttributeError):
             raise PicksegError(manifest, "is not a pickseg synth manifest; choose another folder") from None
     if any(out.iterdir()):

@@ -13,6 +13,7 @@ import json
 import re
 from typing import Sequence
 
+from ...io import jsonsafe
 from ...types import LABELS
 from .backends import make_backend
 from .log import CallLog, request_hash
@@ -54,12 +55,12 @@ def parse_primitives(text: str, vocabulary: Sequence[str] = LABELS) -> list[str]
     match = re.search(r"\{.*\}", text, re.S)
     if match:
         try:
-            items = json.loads(match.group(0)).get("primitives", [])
+            items = jsonsafe.loads(match.group(0)).get("primitives", [])
             seq = [str(x).strip() for x in items if isinstance(x, str)]
             seq = [x if x in known else x.lower() for x in seq]
             if seq and all(s in known for s in seq):
                 return seq
-        except (json.JSONDecodeError, AttributeError):
+        except (ValueError, AttributeError):  # not JSON, or beyond the limits JSON is read with
             pass
     by_lower = {name.lower(): name for name in vocabulary}
     names = sorted(by_lower, key=len, reverse=True)  # the longest name first: move_obj before move
