@@ -43,7 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
             "Classify and segment fruit-picking demonstrations (end-effector poses from a UR arm) "
             "into the primitive actions pull, slide, swing, tilt and twist."
         ),
-        epilog="Run 'pickseg COMMAND --help' for each command. Start with 'pickseg demo'.",
+        epilog="Run 'pickseg COMMAND --help' for each command. Start with 'pickseg example' and "
+               "'pickseg segment demo.mat', or with 'pickseg demo' (the paper's whole experiment, offline).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from .. import __version__
