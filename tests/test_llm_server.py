@@ -476,3 +476,18 @@ def test_an_answer_outside_the_own_vocabulary_is_asked_again(server, train, targ
     retry = server.requests[1]["json"]["messages"][-1]["content"]
     assert "unknown label(s) 'twist'" in retry
     assert "using only the labels nod, reach_out, screw_in, shift_left, wave, none." in retry
+
+
+def test_whole_labelled_sequences_are_shown_in_the_answers_form(server, target):
+    from pickseg.segmenters.base import Example
+
+    rng = np.random.default_rng(4)
+    parts = [motion_of("twist", 40, rng), motion_of("pull", 40, rng)]
+    m = Motion(np.arange(80) / 20.0, np.vstack([p.v for p in parts]), np.vstack([p.w for p in parts]), 20.0)
+    truth = Segmentation([Segment("screw_in", 0, 39), Segment("none", 40, 44), Segment("reach_out", 45, 79)], 80, 20.0)
+    server.reply("screw_in (Index 0–100), reach_out (Index 101–170)")
+    out = seg(server, "B", [Example(m, truth)]).predict(target)
+    assert out.labels == ["screw_in", "reach_out"]
+    system = server.requests[0]["json"]["messages"][0]["content"]
+    assert "Example recordings, each a sequence of primitives, labelled with its segmentation" in system
+    assert "Example 1: screw_in (Index 0–39), none (Index 40–44), reach_out (Index 45–79)" in system

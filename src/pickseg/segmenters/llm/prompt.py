@@ -130,7 +130,8 @@ class PromptBuilder:
         for enc in sorted(encodings):
             parts.append(t.render(f"encoding_{enc}", rate_hz=_fmt_rate(motion.rate_hz)))
         if self.examples:
-            parts.append(t.render("examples", examples="\n\n".join(self._example_blocks(plan))))
+            parts.append(t.render("examples", examples="\n\n".join(self._example_blocks(plan)),
+                                  examples_kind=self._examples_kind()))
         corrections = self._corrections(plan)
         if corrections:
             blocks = [
@@ -159,6 +160,16 @@ class PromptBuilder:
                                      "examples without them"]
             return ""
         return "\n".join([ln for ln in lines if not ln.startswith("- ")] + kept)
+
+    def _examples_kind(self) -> str:
+        """How the examples are labelled: by name (single primitives), or in the output form."""
+        shown = [ex for exs in self.examples.values() for ex in exs]
+        if all(len(ex.truth.segments) == 1 for ex in shown):
+            return "each of one primitive performed alone, labelled with its name"
+        if all(len(ex.truth.segments) > 1 for ex in shown):
+            return "each a sequence of primitives, labelled with its segmentation in the answer's form"
+        return ("each labelled with its name (one primitive performed alone) or with its segmentation in "
+                "the answer's form (a sequence)")
 
     def _example_blocks(self, plan: PromptPlan) -> list[str]:
         out, number = [], 1
