@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from pickseg.segmenters.base import Example
-from pickseg.types import LABELS, Segment, Segmentation
+from pickseg.types import LABELS, Example, Segment, Segmentation
 
 
 def single_primitive_examples(motion_of, rng, length_range: tuple[int, int], per_label: int = 5) -> list[Example]:

@@ -13,6 +13,7 @@ import pytest
 import pickseg.segmenters as segmenters
 from pickseg.errors import PicksegError
 from pickseg.evaluate import MethodSpec, evaluate_dataset, expand_methods
+from pickseg.io import InputOptions
 from pickseg.segmenters.base import Segmenter
 from pickseg.types import LABEL_INDEX, Segmentation
 
@@ -131,7 +132,7 @@ def test_changed_params_or_preprocessing_invalidate_the_cache(dataset, tmp_path)
     assert res.runs["half"].predictions["seq_01"].segments[1].start == 20
     HalfSegmenter.calls = 0
     evaluate_dataset(dataset, [MethodSpec("half", {"split": 0.25}, "half")], out, progress=False,
-                     plots=False, rate_hz=10.0)
+                     plots=False, options=InputOptions(rate_hz=10.0))
     assert HalfSegmenter.calls == 3
 
 

@@ -36,7 +36,10 @@ def recordings(tmp_path):
 
 def test_base_frame_recording_is_told_apart(recordings):
     advice = load_motion(recordings / "base.mat").advice
-    assert len(advice) == 1 and "--frame initial" in advice[0] and "base frame" in advice[0]
+    assert len(advice) == 1 and "`frame=initial`" in advice[0] and "base frame" in advice[0]
+    from pickseg.cli.common import cli_text
+
+    assert "(--frame px,py,pz,qw,qx,qy,qz or --frame FILE.json), or --frame initial if" in cli_text(advice[0])
     assert load_motion(recordings / "fruit.mat").advice == []
     for frame in ("initial", "fruit"):  # the user said which frame: nothing to advise
         assert load_motion(recordings / "base.mat", frame=frame).advice == []

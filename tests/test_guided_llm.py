@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from test_llm_server import FakeServer
+from _chat_server import FakeServer
 
 from pickseg.segmenters import get_segmenter
 

@@ -142,8 +142,11 @@ def test_velocity_table_without_t_uses_given_rate(tmp_path):
 def test_pose_input_refuses_velocity_table_with_hint(tmp_path):
     f = tmp_path / "v.csv"
     f.write_text("p_1,p_2,p_3,w_1,w_2,w_3\n" + "0,0,0,0,0,0\n" * 20)
-    with pytest.raises(PicksegError, match="use --input velocity"):
+    with pytest.raises(PicksegError, match="use `input=velocity`"):  # the parameter; the CLI's flag:
         load_motion(f, input="pose")
+    from pickseg.cli.common import cli_text
+
+    assert cli_text("not poses; use `input=velocity`") == "not poses; use --input velocity"
 
 
 def test_velocity_csv_round_trip_precision(tmp_path):

@@ -196,11 +196,14 @@ def test_prompt_dir_overrides_a_template(tmp_path, target):
 def test_context_window_advice_depends_on_the_encoding(target):
     with pytest.raises(PicksegError, match="does not fit") as raw:
         PromptBuilder("A", "raw").fit(target, CountingBackend(600), 400)
-    assert "--encoding summary" in raw.value.message
+    assert "`encoding=summary`" in raw.value.message  # a parameter; the command line shows its flag
     with pytest.raises(PicksegError, match="does not fit") as summary:
         PromptBuilder("A", "summary").fit(target, CountingBackend(500), 400)
-    assert "--encoding summary" not in summary.value.message
-    assert "larger context window" in summary.value.message and "--llm-context" in summary.value.message
+    assert "`encoding=summary`" not in summary.value.message
+    assert "larger context window" in summary.value.message and "`context_window`" in summary.value.message
+    from pickseg.cli.common import cli_text
+
+    assert "--llm-context" in cli_text(summary.value.message) and "`" not in cli_text(summary.value.message)
 
 
 def test_reductions_shrink_examples_per_label_in_order(train):

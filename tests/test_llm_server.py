@@ -1,18 +1,17 @@
 """The LLM segmenter against a real OpenAI-compatible HTTP server on 127.0.0.1.
 
-The server is http.server from the standard library, started here: it answers
+The server (tests/_chat_server.py) is http.server from the standard library: it answers
 /v1/chat/completions from a script of replies and records every request it receives.
 """
 
 from __future__ import annotations
 
 import json
-import threading
 import time
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
 import pytest
+from _chat_server import FakeServer, completion
 from _examples import single_primitive_examples
 
 from pickseg.errors import PicksegError
@@ -21,63 +20,6 @@ from pickseg.segmenters.llm.backends import make_backend
 from pickseg.types import Motion, Segment, Segmentation
 
 TABLE_I_PULL = "Translation along x-axis, without significant rotation"
-
-
-def completion(text: str) -> dict:
-    return {"id": "x", "object": "chat.completion", "created": 0, "model": "test-model",
-            "choices": [{"index": 0, "finish_reason": "stop",
-                         "message": {"role": "assistant", "content": text}}],
-            "usage": {"prompt_tokens": 100, "completion_tokens": 20, "total_tokens": 120}}
-
-
-class FakeServer:
-    """Scripted replies: each item is (status, body, headers, delay_s); the last one repeats."""
-
-    def __init__(self):
-        self.script: list[tuple] = []
-        self.requests: list[dict] = []
-        server = self
-
-        class Handler(BaseHTTPRequestHandler):
-            def log_message(self, *a):
-                pass
-
-            def do_POST(self):
-                body = self.rfile.read(int(self.headers.get("Content-Length", 0)))
-                server.requests.append({"path": self.path, "headers": {k.lower(): v for k, v in self.headers.items()},
-                                        "json": json.loads(body)})
-                status, payload, headers, delay = (server.script.pop(0) if len(server.script) > 1
-                                                   else server.script[0])
-                if delay:
-                    time.sleep(delay)
-                data = payload if isinstance(payload, bytes) else json.dumps(payload).encode()
-                try:
-                    self.send_response(status)
-                    self.send_header("Content-Type", "application/json")
-                    self.send_header("Content-Length", str(len(data)))
-                    for k, v in (headers or {}).items():
-                        self.send_header(k, v)
-                    self.end_headers()
-                    self.wfile.write(data)
-                except (BrokenPipeError, ConnectionResetError):
-                    pass
-
-        self.httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}/v1"
-        self.thread = threading.Thread(target=self.httpd.serve_forever, daemon=True)
-        self.thread.start()
-
-    def reply(self, text, status=200, headers=None, delay=0.0, raw: bytes | None = None):
-        self.script.append((status, raw if raw is not None else completion(text), headers, delay))
-        return self
-
-    def error(self, status, headers=None, message="busy"):
-        self.script.append((status, {"error": {"message": message}}, headers, 0.0))
-        return self
-
-    def close(self):
-        self.httpd.shutdown()
-        self.httpd.server_close()
 
 
 @pytest.fixture
@@ -278,7 +220,7 @@ def test_wrong_model_name_is_one_clear_line(server, target):
     with pytest.raises(PicksegError) as err:
         seg(server, "A").predict(target)
     msg = str(err.value)
-    assert "\n" not in msg and "HTTP 404" in msg and "'test-model'" in msg and "--llm-base-url" in msg
+    assert "\n" not in msg and "HTTP 404" in msg and "'test-model'" in msg and "`base_url`" in msg
     assert "does not exist" in msg and len(server.requests) == 1  # not retried
 
 
@@ -402,18 +344,14 @@ def test_cli_refuses_nonsense_llm_options(tmp_path, capsys, option, value, messa
 def test_llm_options_accept_sensible_values():
     import argparse
 
-    from pickseg.segmenters.llm.cli_options import (
-        add_llm_args,
-        approaches_from_args,
-        llm_params_from_args,
-    )
+    from pickseg.cli.methods import add_method_args, params_from_args, several_from_args
 
     p = argparse.ArgumentParser()
-    add_llm_args(p, multiple=True)
+    add_method_args(p, "evaluate", several=True)
     args = p.parse_args(["--approach", "A,B", "--llm-retries", "0", "--llm-timeout", "2.5",
                          "--llm-max-tokens", "1", "--llm-concurrency", "1"])
-    assert approaches_from_args(args) == ["A", "B"]
-    params = llm_params_from_args(args)
+    assert several_from_args("llm", "approach", args) == ["A", "B"]
+    params = params_from_args("llm", args)
     assert (params["max_retries"], params["timeout"], params["max_tokens"], params["concurrency"]) == (0, 2.5, 1, 1)
 
 

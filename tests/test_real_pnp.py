@@ -20,7 +20,7 @@ from pickseg.io import load_motion, read_labels
 from pickseg.metrics import segment_marks
 from pickseg.metrics.changepoints import change_points, match_counts, prf
 from pickseg.segmenters import get_segmenter
-from pickseg.segmenters.training import load_examples
+from pickseg.io import load_examples
 from pickseg.types import NONE
 
 ROOT = Path(__file__).resolve().parents[1]

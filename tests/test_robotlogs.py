@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from _robotlogs import heldout_demo, quat_to_rotvec, write_all_forms, write_rtde
+from pickseg.cli.common import cli_text
 from pickseg.errors import PicksegError
 from pickseg.io import find_recordings, load_motion, load_recording
 from pickseg.io.rosbag_write import write_pose_bag
@@ -126,7 +127,7 @@ def test_several_pose_topics_need_topic_and_the_error_lists_them(tmp_path):
     with pytest.raises(PicksegError) as err:
         load_recording(path)
     assert "2 pose topics" in err.value.message and "/left" in err.value.message and "/right" in err.value.message
-    assert "--topic" in err.value.message
+    assert "`topic`" in err.value.message and "--topic" in cli_text(err.value.message)  # the CLI's flag
     right = load_recording(path, topic="/right")
     assert np.allclose(right.p[:, 0], p[:, 0] + 1)
     assert np.allclose(load_recording(path, topic="left").p, p)  # the leading slash may be left out
@@ -142,8 +143,9 @@ def test_tf_messages_with_frames(tmp_path, storage):
     t, p, q = _pose()
     bag = write_pose_bag(tmp_path / ("tf.bag" if storage == "ros1" else "tf"), t, p, q, storage=storage,
                          topic="/tf", message="TFMessage", frame_id="/base_link", child_frame_id="tool0")
-    with pytest.raises(PicksegError, match="--frames PARENT,CHILD"):
+    with pytest.raises(PicksegError, match="`frames=PARENT,CHILD`") as err:
         load_recording(bag)
+    assert "--frames PARENT,CHILD" in cli_text(err.value.message)
     rec = load_recording(bag, frames="base_link,tool0")
     assert np.allclose(rec.p, p) and np.allclose(np.abs(np.sum(rec.q * q, axis=1)), 1.0)
     with pytest.raises(PicksegError, match="swap them"):

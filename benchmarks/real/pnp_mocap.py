@@ -127,7 +127,7 @@ def user_path_scores(paths) -> dict:
     as ``pickseg segment RUN --examples FOLDER`` — scored against ``read_labels``."""
     from pickseg.io import load_motion, read_labels
     from pickseg.segmenters import get_segmenter
-    from pickseg.segmenters.training import load_examples
+    from pickseg.io import load_examples
 
     scores = []
     for test in paths:

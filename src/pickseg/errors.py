@@ -18,3 +18,13 @@ class PicksegError(Exception):
         self.message = message
         super().__init__(f"{self.path}: {message}" if self.path else message)
 
+
+
+def param(name: str, value: object = None) -> str:
+    """A parameter named in a message: ```name``` or ```name=value```.
+
+    The library names its own parameters, not the command line's flags; the command line shows
+    each as its flag (``--rate 5``, see ``cli/common.py:cli_text``), so one message serves the
+    library, the command line and the page.
+    """
+    return f"`{name}`" if value is None else f"`{name}={value}`"

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Iterable
 
 from . import __version__
+from .preprocess import DEFAULT_RATE_HZ, DEFAULT_SIGMA_S
 
 # parameters that change how a run goes, not what it answers: not compared on resume
 NOT_IN_RESULT = frozenset({"concurrency", "log_path", "no_cache", "timeout", "max_retries", "jobs"})
@@ -66,8 +67,8 @@ def public(params: dict, depth: int = 0) -> dict:
             if not any(h in k.lower() for h in _SECRET_HINTS)}
 
 
-def run_provenance(method: str, params: dict, *, input: str = "auto", rate_hz: float = 20.0,
-                   sigma_s: float = 0.1, frame=None, learned_from: dict | None = None) -> dict:
+def run_provenance(method: str, params: dict, *, input: str = "auto", rate_hz: float = DEFAULT_RATE_HZ,
+                   sigma_s: float = DEFAULT_SIGMA_S, frame=None, learned_from: dict | None = None) -> dict:
     """The part of the provenance every recording of one run shares."""
     return {
         "pickseg": __version__,

@@ -297,3 +297,15 @@ def check_contiguous(segments: list[Segment], n_samples: int) -> None:
             raise ValueError(f"segments {a.label} (…{a.end}) and {b.label} ({b.start}…) are not contiguous")
     if segments[-1].end != n_samples - 1:
         raise ValueError(f"last segment ends at {segments[-1].end}, not {n_samples - 1}")
+
+
+@dataclass
+class Example:
+    """A labelled motion: the unit of training data (a train/ recording, a correction, …).
+
+    Here rather than in ``segmenters`` because producers of training data (the feedback store,
+    the loaders) sit below the methods that learn from it.
+    """
+
+    motion: Motion
+    truth: Segmentation

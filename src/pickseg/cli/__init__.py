@@ -80,7 +80,9 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()  # inside the handlers: a full disk or /dev/full is reported, not ignored
         return status
     except PicksegError as exc:
-        print(f"pickseg: error: {exc}", file=sys.stderr)
+        from .common import error
+
+        error(str(exc))
         return 2
     except KeyboardInterrupt:
         print("pickseg: interrupted", file=sys.stderr)

@@ -3,20 +3,33 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
+# flags of parameters that are not a method's (the methods' come from the registry)
+_OTHER_FLAGS = {"input": "--input", "rate_hz": "--rate", "sigma_s": "--sigma", "frame": "--frame",
+                "topic": "--topic", "frames": "--frames", "examples": "--examples",
+                "scale": "--scale", "goal": "--goal"}
+_PARAM = re.compile(r"`([A-Za-z_]\w*)(?:=([^`]*))?`")
+
 
 def add_input_args(p: argparse.ArgumentParser) -> None:
-    """Options that say how a recording becomes a velocity series."""
+    """Options that say how a recording becomes a velocity series.
+
+    Each ``dest`` is a field of :class:`~pickseg.io.InputOptions`, so :func:`input_options`
+    builds it without naming them again (a new field needs only its flag here).
+    """
+    from ..preprocess import DEFAULT_RATE_HZ, DEFAULT_SIGMA_S
+
     g = p.add_argument_group("input and preprocessing")
     g.add_argument("--input", choices=["auto", "pose", "velocity"], default="auto",
                    help="pose recording (.mat/.csv/.npz) or the paper's velocity table (CSV with "
                         "p_1..w_3); auto tells them apart by the CSV header (default)")
-    g.add_argument("--rate", type=float, default=20.0, metavar="HZ",
-                   help="processed sample rate (default 20, the paper's)")
-    g.add_argument("--sigma", type=float, default=0.1, metavar="S",
-                   help="Gaussian kernel width in seconds (default 0.1, the authors' notebook)")
+    g.add_argument("--rate", dest="rate_hz", type=float, default=DEFAULT_RATE_HZ, metavar="HZ",
+                   help=f"processed sample rate (default {DEFAULT_RATE_HZ:g}, the paper's)")
+    g.add_argument("--sigma", dest="sigma_s", type=float, default=DEFAULT_SIGMA_S, metavar="S",
+                   help=f"Gaussian kernel width in seconds (default {DEFAULT_SIGMA_S:g}, the authors' notebook)")
     g.add_argument("--frame", default=None, metavar="SPEC",
                    help="re-express poses logged in the robot base frame in {F}: 'initial' (first "
                         "pose is {F}), 'px,py,pz,qw,qx,qy,qz', or a JSON file with origin and quat")
@@ -25,6 +38,27 @@ def add_input_args(p: argparse.ArgumentParser) -> None:
                         "may be left out when the bag has exactly one pose topic")
     g.add_argument("--frames", default=None, metavar="PARENT,CHILD",
                    help="ROS bag: the transform to read from a tf topic (e.g. base_link,tool0)")
+
+
+def input_options(args: argparse.Namespace):
+    """The :class:`~pickseg.io.InputOptions` the parsed ``add_input_args`` flags describe."""
+    from ..io import InputOptions
+
+    return InputOptions.from_mapping(args)
+
+
+def cli_text(message: str) -> str:
+    """A library message with each parameter it names (```rate_hz=5```) shown as its flag (``--rate 5``)."""
+    from .methods import flags
+
+    known = {**flags(), **_OTHER_FLAGS}
+
+    def flag(m: re.Match) -> str:
+        name = known.get(m.group(1))
+        if name is None:
+            return m.group(0)
+        return name if m.group(2) is None else f"{name} {m.group(2)}"
+    return _PARAM.sub(flag, message)
 
 
 QUIET = False  # set from --quiet: warnings and summaries are not printed, errors always are
@@ -48,7 +82,7 @@ def show_progress(args: argparse.Namespace, n_items: int) -> bool:
 
 def warn(message: str) -> None:
     if not QUIET:
-        print(f"pickseg: warning: {message}", file=sys.stderr)
+        print(f"pickseg: warning: {cli_text(message)}", file=sys.stderr)
 
 
 def info(message: str) -> None:
@@ -104,15 +138,33 @@ def _kind_of_repair(item: str) -> str:
     return " ".join(words.split())
 
 
-def load_motion(path: str | Path, args: argparse.Namespace):
-    """Load and preprocess one input per the shared options, printing repairs as one line."""
+def error(message: str) -> None:
+    """One ``pickseg: error:`` line on stderr (the command decides the exit status)."""
+    print(f"pickseg: error: {cli_text(message)}", file=sys.stderr)
+
+
+def load_motion(path: str | Path, options):
+    """Load and preprocess one input with ``options`` (InputOptions), printing repairs as one line."""
     from ..io import load_motion as _load
 
-    motion = _load(path, input=getattr(args, "input", "auto"), rate_hz=args.rate,
-                   sigma_s=args.sigma, frame=getattr(args, "frame", None),
-                   topic=getattr(args, "topic", None), frames=getattr(args, "frames", None))
+    motion = _load(path, options)
     if motion.repairs:
         warn(f"{path}: repaired " + "; ".join(motion.repairs))
     for advice in motion.advice:
         warn(f"{path}: {advice}")
     return motion
+
+
+def training_examples(args: argparse.Namespace, source=None, learns: bool = True) -> list:
+    """The labelled recordings of ``source`` (default ``--examples``) and, for a learned method,
+    ``--use-feedback``'s corrections: the store is read here, not in ``fit``."""
+    from ..io import load_examples
+
+    source = source if source is not None else getattr(args, "examples", None)
+    examples = load_examples(source, input_options(args)) if source else []
+    store = getattr(args, "use_feedback", None)
+    if learns and store is not None:
+        from ..feedback.store import FeedbackStore, default_store_path
+
+        examples += FeedbackStore(store or default_store_path()).examples()
+    return examples

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import add_input_args, warn
+from .common import add_input_args, input_options, warn
 
 DESCRIPTION = """\
 Learn one Cartesian dynamic movement primitive (DMP; movement_primitives' CartesianDMP) per
@@ -89,7 +89,6 @@ def _segmentation(args, rec_path: Path, motion):
         truth = io.read_labels(io.labels_path(rec_path), len(motion), motion.rate_hz)
         if truth is not None:
             return truth, {"source": "labels", "file": io.labels_path(rec_path).name, "method": "truth"}
-    from ..evaluate.data import InputOptions, load_examples
     from ..segmenters import DEFAULT_METHOD, get_segmenter
 
     method = args.method or DEFAULT_METHOD
@@ -98,8 +97,7 @@ def _segmentation(args, rec_path: Path, motion):
         segmenter = get_segmenter(method, **params)
     except (ValueError, TypeError) as exc:
         raise PicksegError(None, str(exc)) from None
-    opts = InputOptions(args.input, args.rate, args.sigma, args.frame)
-    examples = load_examples(io.find_recordings(args.examples), opts) if args.examples else []
+    examples = io.load_examples(args.examples, input_options(args)) if args.examples else []
     seg = segmenter.fit(examples).predict(motion)
     return seg, {"source": "method", "method": method}
 
@@ -144,10 +142,11 @@ def run(args: argparse.Namespace) -> int:
         if (out_dir / f).resolve() == rec_path.resolve():
             raise PicksegError(out_dir / f, "is the input recording; refusing to overwrite it")
 
-    rec = load_recording(rec_path, topic=args.topic, frames=args.frames)
+    opts = input_options(args)
+    rec = load_recording(rec_path, topic=opts.topic, frames=opts.frames)
     if rec.repairs:
         warn(f"{rec_path}: repaired " + "; ".join(rec.repairs))
-    motion = recording_to_motion(rec, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+    motion = recording_to_motion(rec, rate_hz=opts.rate_hz, sigma_s=opts.sigma_s, frame=opts.frame)
     for advice in motion.advice:
         warn(f"{rec_path}: {advice}")
     seg, source = _segmentation(args, rec_path, motion)
@@ -165,8 +164,8 @@ def run(args: argparse.Namespace) -> int:
                   "params": {"weights_per_s": seq.weights_per_s, "min_weights": seq.min_weights,
                              "alpha_y": seq.alpha_y, "beta_y": seq.beta_y, "regularization": seq.regularization,
                              "smooth_s": seq.smooth_s},
-                  "input": {"rate_hz": args.rate, "sigma_s": args.sigma, "frame": args.frame,
-                            "topic": args.topic, "frames": args.frames},
+                  "input": {"rate_hz": opts.rate_hz, "sigma_s": opts.sigma_s, "frame": opts.frame,
+                            "topic": opts.topic, "frames": opts.frames},
                   "repairs": list(rec.repairs)}
     doc = dmp_document(seq, rec_path.name, source, scales, goals, provenance, files)
     if changed is not None:  # what the change did, segment by segment (learned → changed)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import add_input_args, warn
+from .common import add_input_args, input_options, warn
+from .methods import add_method_args, params_from_args, several_from_args
 
 EPILOG = """\
 scores (per method):
@@ -41,18 +42,14 @@ def _csv(text: str) -> list[str]:
     return items
 
 
-def add_method_args(p: argparse.ArgumentParser) -> None:
-    """--method (several allowed) and, when the LLM options module is present, its options."""
+def add_methods_option(p: argparse.ArgumentParser) -> None:
+    """--method (several allowed) and every method's options, ``--approach`` taking several."""
     from ..segmenters import DEFAULT_METHOD, METHODS
 
     p.add_argument("--method", type=_csv, action="append", metavar="M[,M...]",
                    help=f"methods to compare ({', '.join(METHODS)}); comma-separated or repeated. "
                         f"'llm' expands to one method per --approach. Default: {DEFAULT_METHOD}")
-    try:
-        from ..segmenters.llm.cli_options import add_llm_args
-    except ImportError:  # the LLM package is optional for evaluation
-        return
-    add_llm_args(p, multiple=True)
+    add_method_args(p, "evaluate", several=True)
 
 
 def specs_from_args(args: argparse.Namespace, default: list[str]):
@@ -63,23 +60,19 @@ def specs_from_args(args: argparse.Namespace, default: list[str]):
     names = [m for group in (args.method or [default]) for m in group]
     approaches, llm_params = None, {}
     if "llm" in names:
-        try:
-            from ..segmenters.llm.cli_options import approaches_from_args, llm_params_from_args
-        except ImportError as exc:
-            raise PicksegError(None, f"--method llm is unavailable ({exc})") from None
-        approaches = approaches_from_args(args)
-        llm_params = llm_params_from_args(args)
+        approaches = several_from_args("llm", "approach", args)
+        llm_params = params_from_args("llm", args)
         llm_params.pop("approach", None)
     try:
         specs = expand_methods(list(dict.fromkeys(names)), approaches, llm_params)
     except ValueError as exc:
         raise PicksegError(None, str(exc)) from None
     for spec in specs:
-        if spec.name == "guided":
-            if not args.instruction:
-                raise PicksegError(None, "--method guided needs --instruction TEXT: the sentence that names "
-                                         "the primitives of every test recording (e.g. 'twist it, then pull it')")
-            spec.params["instruction"] = args.instruction
+        if spec.name != "llm":
+            spec.params.update(params_from_args(spec.name, args))
+        if spec.name == "guided" and not spec.params.get("instruction"):
+            raise PicksegError(None, "--method guided needs --instruction TEXT: the sentence that names "
+                                     "the primitives of every test recording (e.g. 'twist it, then pull it')")
     return specs
 
 
@@ -90,13 +83,11 @@ def add_parser(sub, name, help_text):
                                    "score each against its NAME.labels.json, and write metrics.json,\n"
                                    "report.md and plots. Learned methods are fitted on DATASET/train.")
     p.add_argument("dataset", metavar="DATASET", help="dataset folder: train/ and test/, or recordings")
-    add_method_args(p)
+    add_methods_option(p)
     p.add_argument("-o", "--out", metavar="DIR", default=None, help="output folder (default DATASET/eval)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="recordings segmented in parallel processes (default 1; the LLM uses "
                         "its own --llm-concurrency instead)")
-    p.add_argument("--instruction", metavar="TEXT", default=None,
-                   help="guided method: the sentence naming the primitives of every test recording")
     p.add_argument("--force", action="store_true", help="recompute cached predictions")
     p.add_argument("--no-plots", action="store_true", help="skip the figures (faster)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -147,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
     result = evaluate_dataset(
         args.dataset, specs, out_dir=args.out, jobs=args.jobs, force=args.force,
         progress=not (args.no_progress or args.quiet), plots=not args.no_plots, validation=args.validation,
-        input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+        options=input_options(args))
     for note in result.notes:
         warn(note)
     print_result(result)

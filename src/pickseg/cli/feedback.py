@@ -92,9 +92,9 @@ def _add(args) -> int:
     from ..segmenters.llm.parse import ReplyError, parse_reply
     from ..segmenters.llm.repair import repair
     from ..types import Segmentation
-    from .common import load_motion, warn
+    from .common import input_options, load_motion, warn
 
-    motion = load_motion(args.recording, args)
+    motion = load_motion(args.recording, input_options(args))
     n = len(motion)
     if args.correct is not None:
         labels = _known_labels(args.recording)

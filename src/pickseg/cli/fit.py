@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import add_input_args, info
+from .common import add_input_args, info, training_examples
+from .methods import add_method_args, params_from_args
 
 EPILOG = """\
 examples:
@@ -30,23 +31,20 @@ def add_parser(sub, name, help_text):
                         "'pickseg evaluate' on the same dataset scores recordings the model never saw)")
     p.add_argument("--use-feedback", nargs="?", const="", default=None, metavar="STORE",
                    help="also learn from the corrections in a feedback store (default store when no path)")
-    p.add_argument("--seed", type=int, default=0, help="augmentation seed (default 0)")
+    add_method_args(p, "fit", methods=["examples"])
     add_input_args(p)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..errors import PicksegError
     from ..segmenters.examples import ExamplesSegmenter
-    from ..segmenters.training import load_examples
 
-    feedback = args.use_feedback
-    if feedback is not None:
-        from ..feedback.store import default_store_path
-
-        feedback = feedback or str(default_store_path())
     source, used = _sources(Path(args.examples), args.include_test)
-    examples = load_examples(source, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame, input=args.input)
-    seg = ExamplesSegmenter(seed=args.seed, feedback_path=feedback).fit(examples)
+    examples = training_examples(args, source)
+    if not examples:  # fitting on nothing would silently fall back to the built-in demonstrations
+        raise PicksegError(args.examples, "no labelled recordings (NAME.labels.json beside NAME.mat) to learn from")
+    seg = ExamplesSegmenter(**params_from_args("examples", args)).fit(examples)
     seg.save(args.output)
     info(f"fitted on {seg.n_examples_} recording(s) of {used}, {seg.n_frames_} frames; wrote {args.output}")
     return 0

@@ -36,8 +36,10 @@ def add_parser(sub, name, help_text):
     p.add_argument("--no-labels", action="store_true", help="do not show the ground truth")
     p.add_argument("--segments", metavar="PRED.json", action="append", default=[],
                    help="a segmentation (docs/formats.md, Output JSON) to show; may be repeated")
+    from ..segmenters import METHODS
+
     p.add_argument("--method", metavar="M", default=None,
-                   help="also segment the recording with method M (rules, examples, guided, llm)")
+                   help=f"also segment the recording with method M ({', '.join(METHODS)})")
     p.add_argument("--examples", metavar="DIR", default=None,
                    help="labelled recordings to fit --method on (e.g. a dataset's train/)")
     p.add_argument("--title", default=None, help="figure title (default: the file name)")
@@ -65,10 +67,9 @@ def read_segmentation(path: Path, n_samples: int, rate_hz: float):
 def run(args: argparse.Namespace) -> int:
     from .. import io
     from ..errors import PicksegError
-    from ..evaluate.data import InputOptions, load_examples
     from ..plots import plot_motion
     from ..segmenters import get_segmenter
-    from .common import load_motion
+    from .common import input_options, load_motion
 
     rec = Path(args.recording)
     out = Path(args.output) if args.output else Path(rec.stem + ".png")
@@ -80,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
             segmenter = get_segmenter(args.method)
         except (ValueError, TypeError) as exc:
             raise PicksegError(None, str(exc)) from None
-    motion = load_motion(rec, args)
+    opts = input_options(args)
+    motion = load_motion(rec, opts)
     n, rate = len(motion), motion.rate_hz
     truth = None
     if not args.no_labels:
@@ -93,8 +95,7 @@ def run(args: argparse.Namespace) -> int:
         seg = read_segmentation(Path(p), n, rate)
         preds[seg.method or Path(p).stem] = seg
     if segmenter is not None:
-        opts = InputOptions(args.input, args.rate, args.sigma, args.frame)
-        examples = load_examples(io.find_recordings(args.examples), opts) if args.examples else []
+        examples = io.load_examples(args.examples, opts) if args.examples else []
         preds[args.method] = segmenter.fit(examples).predict(motion)
     plot_motion(motion, truth, preds, out, title=args.title if args.title is not None else rec.name)
     shown = ["truth"] * (truth is not None) + list(preds)

@@ -45,7 +45,7 @@ def add_parser(sub, name: str, help_text: str) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from ..io import velocity_csv_text, write_velocity_csv
-    from .common import load_motion
+    from .common import input_options, load_motion
 
     if args.output not in (None, "-"):
         from pathlib import Path
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
             raise PicksegError(out_path, "the velocity table is CSV: give -o a .csv path")
         if out_path.exists() and out_path.resolve() == Path(args.recording).resolve():
             raise PicksegError(out_path, "is the input recording; refusing to overwrite it")
-    motion = load_motion(args.recording, args)
+    motion = load_motion(args.recording, input_options(args))
     if args.output in (None, "-"):
         sys.stdout.write(velocity_csv_text(motion))
         sys.stdout.flush()

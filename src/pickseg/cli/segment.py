@@ -9,7 +9,9 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from .common import BatchNotes, add_input_args, info, warn
+from .common import BatchNotes, add_input_args, info, input_options, training_examples, warn
+from .common import error as print_error
+from .methods import add_method_args, methods_help, params_from_args
 
 EPILOG = """\
 examples:
@@ -21,12 +23,6 @@ examples:
   pickseg segment demo.mat --method llm --approach C --llm local
   pickseg segment base_frame.mat --frame initial    # poses logged in the robot base frame
 
-methods:
-  examples  (default) per-frame classifier learned from labelled recordings, fused with Table I;
-            without --examples it learns from pickseg's built-in synthetic demonstrations
-  rules     Table I as an analytic method; needs no examples
-  guided    aligns the recording to the primitives a sentence names (--instruction)
-  llm       the paper's GPT approaches A, B, C and feedback on a language model (--llm)
 """
 
 
@@ -36,17 +32,18 @@ def add_parser(sub, name, help_text):
         "the paper's form 'twist (Index 0–62), pull (Index 63–170)' or the JSON object of docs/formats.md (Output); "
         "with --out, writes DIR/NAME.json per recording (atomically; existing outputs are kept "
         "unless --force, so an interrupted batch resumes)."),
-        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        epilog=EPILOG + methods_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("recordings", nargs="+", metavar="RECORDING",
                    help=".mat/.csv/.npz recordings or velocity tables (a folder means every recording in it)")
-    p.add_argument("--method", default=None, choices=["examples", "rules", "guided", "llm"],
-                   help="examples (default), rules, guided or llm")
+    from ..segmenters import DEFAULT_METHOD, METHODS
+
+    p.add_argument("--method", default=None, choices=METHODS,
+                   help=f"{', '.join(METHODS)} (default {DEFAULT_METHOD})")
     p.add_argument("--examples", metavar="DIR", help="labelled recordings to learn from (a dataset's train/ "
                    "and test/, or a folder of NAME.mat + NAME.labels.json)")
     p.add_argument("--model", metavar="FILE", help="an examples model written by 'pickseg fit' (instead of --examples)")
     p.add_argument("--use-feedback", nargs="?", const="", default=None, metavar="STORE",
                    help="also learn from the corrections in a feedback store (default store when no path)")
-    p.add_argument("--instruction", metavar="TEXT", help="guided method: the sentence, e.g. 'twist it then pull it'")
     p.add_argument("--parse-with-llm", action="store_true",
                    help="guided method: let the --llm model read the sentence (the built-in parser is the fallback)")
     p.add_argument("--format", choices=["text", "json"], default="text", help="output form (default text)")
@@ -59,41 +56,28 @@ def add_parser(sub, name, help_text):
                    help="a folder means every recording in it and in all its subfolders")
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="recordings segmented in parallel (default 1)")
     p.add_argument("--force", action="store_true", help="recompute outputs that already exist in --out")
-    p.add_argument("--seed", type=int, default=0, help="seed of the learned methods' augmentation (default 0)")
+    add_method_args(p, "segment")
     add_input_args(p)
-    try:
-        from ..segmenters.llm.cli_options import add_llm_args
-
-        add_llm_args(p)
-    except ImportError:  # pragma: no cover - the llm package is part of pickseg
-        pass
     return p
 
 
 def build_segmenter(args: argparse.Namespace, fit: bool = True):
-    """The fitted segmenter the options of ``pickseg segment`` describe (unfitted: ``fit=False``)."""
+    """The fitted segmenter the options of ``pickseg segment`` describe (unfitted: ``fit=False``).
+
+    The feedback store is read here, not in ``fit``: its corrections join the examples of the
+    learned methods (``--use-feedback``) or the llm's prompt (``--approach feedback``).
+    """
     from ..errors import PicksegError
     from ..segmenters import DEFAULT_METHOD, get_segmenter
-    from ..segmenters.training import load_examples
 
     method = args.method or DEFAULT_METHOD
-    params: dict = {}
-    feedback = getattr(args, "use_feedback", None)
-    if feedback is not None:
-        from ..feedback.store import default_store_path
+    params = params_from_args(method, args)
+    if method == "guided" and args.parse_with_llm:
+        params["llm"] = args.llm
+    if method == "llm" and params.get("approach") == "feedback":
+        from ..feedback import FeedbackStore
 
-        feedback = feedback or str(default_store_path())
-    if method == "examples":
-        params = {"seed": args.seed, "feedback_path": feedback}
-    elif method == "guided":
-        params = {"instruction": args.instruction,
-                  "llm": args.llm if args.parse_with_llm else None,
-                  "base_url": getattr(args, "llm_base_url", None),
-                  "examples_params": {"seed": args.seed, "feedback_path": feedback}}
-    elif method == "llm":
-        from ..segmenters.llm.cli_options import llm_params_from_args
-
-        params = llm_params_from_args(args)
+        params["corrections"] = FeedbackStore(args.feedback_store).list()
     if args.model:
         if method not in ("examples", "guided"):
             raise PicksegError(args.model, f"--model holds an examples model; it does not apply to --method {method}")
@@ -110,9 +94,7 @@ def build_segmenter(args: argparse.Namespace, fit: bool = True):
         raise PicksegError(None, str(exc)) from None
     if not fit:
         return seg
-    examples = []
-    if args.examples:
-        examples = load_examples(args.examples, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame)
+    examples = training_examples(args, learns=method in ("examples", "guided"))
     seg.fit(examples)
     from ..segmenters.base import vocabulary_message
 
@@ -189,7 +171,7 @@ _WORKER: dict = {}
 
 
 def _init_worker(segmenter, args, provenance: dict | None = None) -> None:
-    _WORKER["seg"], _WORKER["args"], _WORKER["prov"] = segmenter, args, provenance
+    _WORKER.update(seg=segmenter, options=input_options(args), explain=args.explain, prov=provenance)
 
 
 def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
@@ -197,14 +179,12 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
     from ..errors import PicksegError
     from ..io import load_motion
 
-    args = _WORKER["args"]
     try:
-        motion = load_motion(path, input=args.input, rate_hz=args.rate, sigma_s=args.sigma, frame=args.frame,
-                             topic=args.topic, frames=args.frames)
+        motion = load_motion(path, _WORKER["options"])
         result = _WORKER["seg"].predict(motion)
         result.recording = path.name
         doc = result.to_dict()
-        if getattr(args, "explain", False):
+        if _WORKER["explain"]:
             from ..explain import explain
 
             doc["evidence"] = [e.to_dict() for e in explain(motion, result)]
@@ -253,7 +233,7 @@ def run(args: argparse.Namespace) -> int:
     for path, doc, error, notes in _map(segmenter, args, todo, prov):
         if error:
             failures.append(error)
-            print(f"pickseg: error: {error}", file=sys.stderr)
+            print_error(error)
             continue
         for note in cap_notes(batch_notes.keep(path, notes)):
             warn(f"{path}: {note}")
@@ -303,8 +283,9 @@ def run_provenance_of(args: argparse.Namespace, segmenter) -> dict:
     from ..segmenters import DEFAULT_METHOD
 
     method = args.method or DEFAULT_METHOD
-    return run_provenance(method, segmenter.get_params(), input=args.input, rate_hz=args.rate,
-                          sigma_s=args.sigma, frame=args.frame,
+    opts = input_options(args)
+    return run_provenance(method, segmenter.get_params(), input=opts.input, rate_hz=opts.rate_hz,
+                          sigma_s=opts.sigma_s, frame=opts.frame,
                           learned_from=learned_from(args, method, segmenter))
 
 
@@ -324,10 +305,22 @@ def learned_from(args: argparse.Namespace, method: str, segmenter) -> dict | Non
                "sha256": sha256_files(_example_files(Path(args.examples)), args.examples)}
     else:
         out = {"kind": "built-in demonstrations", "pickseg": __version__}
-    store = params.get("feedback_path") or (params.get("examples_params") or {}).get("feedback_path")
+    store = _feedback_store(args, method)
     if store and Path(store).is_file():
         out = {**(out or {}), "feedback": {"path": str(store), "sha256": sha256_file(store)}}
     return out
+
+
+def _feedback_store(args: argparse.Namespace, method: str) -> str | None:
+    """The feedback store this run reads: --use-feedback's for the learned methods, --feedback-store
+    for the llm (the default store when the option names none)."""
+    if method in ("examples", "guided") and getattr(args, "use_feedback", None) is not None:
+        from ..feedback.store import default_store_path
+
+        return args.use_feedback or str(default_store_path())
+    if method == "llm":
+        return getattr(args, "feedback_store", None)
+    return None
 
 
 def _example_files(root: Path) -> list[Path]:

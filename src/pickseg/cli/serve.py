@@ -64,8 +64,10 @@ def run(args) -> int:
     root = Path(args.dir)
     if not root.is_dir():
         raise PicksegError(root, "not a directory")
-    app = create_app(root, host=args.host, feedback_path=args.store, input=args.input, rate_hz=args.rate,
-                     sigma_s=args.sigma, frame=args.frame, llm_base_urls=_base_urls(args.llm_base_url))
+    from .common import input_options
+
+    app = create_app(root, host=args.host, feedback_path=args.store, options=input_options(args),
+                     llm_base_urls=_base_urls(args.llm_base_url))
     if not _is_loopback(args.host):
         from .common import warn
 

@@ -3,12 +3,13 @@ action-segmentation literature, and write ``metrics.json``, ``report.md`` and pl
 
 from __future__ import annotations
 
-from .data import Case, InputOptions, load_examples
+from .data import Case, InputOptions
 from .methods import LLM_APPROACHES, MethodSpec, expand_methods
 from .report import tally_lines, totals_lines
-from .runner import EvaluationResult, Failure, evaluate_dataset
+from .result import EvaluationResult, Failure
+from .runner import evaluate_dataset
 
 __all__ = [
     "evaluate_dataset", "EvaluationResult", "Failure", "MethodSpec", "expand_methods",
-    "LLM_APPROACHES", "InputOptions", "Case", "load_examples", "tally_lines", "totals_lines",
+    "LLM_APPROACHES", "InputOptions", "Case", "tally_lines", "totals_lines",
 ]

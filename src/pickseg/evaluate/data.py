@@ -8,34 +8,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import PicksegError
-from ..segmenters.base import Example
-from ..types import Motion, Segmentation
-
-
-@dataclass(frozen=True)
-class InputOptions:
-    """How a recording becomes a Motion (the shared ``--input/--rate/--sigma/--frame``)."""
-
-    input: str = "auto"
-    rate_hz: float = 20.0
-    sigma_s: float = 0.1
-    frame: str | None = None
-
-    def load(self, path: Path) -> Motion:
-        from .. import io
-
-        return io.load_motion(path, input=self.input, rate_hz=self.rate_hz,
-                              sigma_s=self.sigma_s, frame=self.frame)
-
-    def to_dict(self) -> dict:
-        return {k: (None if v is None else v if isinstance(v, (int, float)) else str(v))
-                for k, v in asdict(self).items()}
+from ..io.options import InputOptions
+from ..types import Example, Motion, Segmentation
 
 
 @dataclass
@@ -63,18 +43,6 @@ def content_digest(motion: Motion, truth: Segmentation | None = None) -> str:
     return h.hexdigest()
 
 
-def read_truth(path: Path, motion: Motion) -> Segmentation:
-    """The sidecar labels of ``path`` on the motion's grid; PicksegError when there are none."""
-    from .. import io
-
-    sidecar = io.labels_path(path)
-    truth = io.read_labels(sidecar, len(motion), motion.rate_hz)
-    if truth is None:
-        raise PicksegError(path, f"no ground truth: {sidecar.name} is missing")
-    truth.recording = Path(path).name
-    return truth
-
-
 def training_digest(examples: list[Example]) -> str:
     """One digest of all training examples: learned methods' predictions depend on it."""
     h = hashlib.sha1()
@@ -84,19 +52,12 @@ def training_digest(examples: list[Example]) -> str:
 
 
 def load_case(path: Path, opts: InputOptions) -> Case:
+    """A test recording with its labels (the shared loader's rule, but a missing sidecar is an
+    error here: a case cannot be scored without one)."""
     from .. import io
 
     path = Path(path)
-    if not io.labels_path(path).exists():  # before the (costly) preprocessing
+    ex = io.load_example(path, opts)
+    if ex is None:
         raise PicksegError(path, f"no ground truth: {io.labels_path(path).name} is missing")
-    motion = opts.load(path)
-    return Case(path.stem, path, motion, read_truth(path, motion), content_digest(motion))
-
-
-def load_examples(paths: list[Path], opts: InputOptions) -> list[Example]:
-    """Labelled training examples (a bad one is fatal: training data must be trusted)."""
-    out = []
-    for p in paths:
-        case = load_case(p, opts)
-        out.append(Example(case.motion, case.truth))
-    return out
+    return Case(path.stem, path, ex.motion, ex.truth, content_digest(ex.motion))

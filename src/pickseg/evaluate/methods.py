@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-LLM_APPROACHES: tuple[str, ...] = ("A", "B", "C", "feedback")
+from ..segmenters.llm.prompt import APPROACHES as LLM_APPROACHES
 
 
 @dataclass

@@ -18,7 +18,7 @@ from .methods import marks_for
 
 if TYPE_CHECKING:
     from .data import Case
-    from .runner import EvaluationResult
+    from .result import EvaluationResult
 
 MARK, NONE, STAR = "\u25cf", "\u2717", "\u2605"  # ● ✗ ★
 

@@ -11,59 +11,22 @@ others are still scored.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import Callable, Sequence
 
 from ..errors import PicksegError
-from ..segmenters.base import Example, Segmenter
-from ..types import Segmentation
+from ..io import load_examples
+from ..segmenters.base import Segmenter
+from ..types import Example
 from .cache import PredictionCache, public_params
-from .data import Case, InputOptions, load_case, load_examples, training_digest
+from .data import Case, InputOptions, load_case, training_digest
 from .methods import MethodSpec
 from .predict import checked, error_text, predict_cases, progress_bar, usage_of
+from .result import EvaluationResult, Failure, MethodRun
 
 # The paper's starred sequences (Table II): the five the feedback approach learns from.
 PAPER_VALIDATION: tuple[int, ...] = (1, 5, 10, 14, 16)
-
-
-@dataclass
-class Failure:
-    method: str  # a method label, or "*" when the recording could not be loaded at all
-    recording: str
-    error: str
-
-
-@dataclass
-class MethodRun:
-    """One method's predictions (by case name), their run info, and the fitted usage."""
-
-    spec: MethodSpec
-    predictions: dict[str, Segmentation] = field(default_factory=dict)
-    info: dict[str, dict] = field(default_factory=dict)
-    computed: int = 0  # predictions made in this run (the rest came from the cache)
-    vocabulary: tuple[str, ...] | None = None  # what the fitted method can name (None: not fitted here)
-
-
-@dataclass
-class EvaluationResult:
-    dataset: Path
-    out_dir: Path
-    methods: list[MethodSpec]
-    cases: list[Case]
-    runs: dict[str, MethodRun]
-    scores: dict[str, dict[str, dict]]  # label → case name → metrics.score()
-    summaries: dict[str, dict]  # label → metrics.summarize() (+ usage)
-    failures: list[Failure]
-    validation: list[str]
-    options: InputOptions
-    files: dict[str, Path] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)  # e.g. labels of the data a method cannot produce
-
-    @property
-    def ok(self) -> bool:
-        return not self.failures
 
 
 def _validation_matcher():
@@ -220,37 +183,13 @@ def _run_feedback(spec: MethodSpec, train: list[Example], cases: list[Case],
     return results
 
 
-def evaluate_dataset(
-    dataset_dir: str | Path,
-    methods: list[MethodSpec],
-    out_dir: str | Path | None = None,
-    jobs: int = 1,
-    force: bool = False,
-    progress: bool = True,
-    plots: bool = True,
-    validation: Sequence[str | int] | None = None,
-    input: str = "auto",
-    rate_hz: float = 20.0,
-    sigma_s: float = 0.1,
-    frame: str | None = None,
-    within: str | Path | None = None,
-) -> EvaluationResult:
-    """Evaluate ``methods`` on ``dataset_dir``; writes metrics.json, report.md and plots.
-
-    ``out_dir`` defaults to ``DATASET/eval``. ``within``: a folder no recording or sidecar may
-    lead out of (the page passes its DIR; a symlink out is reported, not read). Check :attr:`EvaluationResult.failures`: the
-    command line exits non-zero when any recording failed.
-    """
+def load_test_set(dataset_dir: Path, options: InputOptions, within: Path | None = None
+                  ) -> tuple[list[Example], list[Case], list[Failure]]:
+    """The dataset's training examples and labelled test cases. A test recording that cannot be
+    loaded (or, with ``within``, leads out of that folder) is a failure, not an error, unless
+    none can be loaded (then nothing could be scored)."""
     from .. import io
-    from ..metrics import score, summarize
-    from .report import write_outputs
 
-    dataset_dir = Path(dataset_dir)
-    if not methods:
-        raise PicksegError(None, "no methods to evaluate")
-    out_dir = Path(out_dir) if out_dir is not None else dataset_dir / "eval"
-    io.ensure_dir(out_dir, "--out")  # before any work: a file in the way fails now, in one line
-    options = InputOptions(input, rate_hz, sigma_s, frame)
     ds = io.load_dataset(dataset_dir)
     outside: list[Failure] = []
     if within is not None:
@@ -258,8 +197,6 @@ def evaluate_dataset(
     if not ds.test:
         raise PicksegError(dataset_dir, "no test recordings to evaluate")
     train = load_examples(list(ds.train), options)
-    train_digest = training_digest(train)
-
     cases, failures = [], list(outside)
     for path in ds.test:
         try:
@@ -277,24 +214,50 @@ def evaluate_dataset(
         raise PicksegError(dataset_dir, f"none of its {len(failures)} test recordings can be scored; "
                                         f"{first.recording}: {first.error}{more}. evaluate needs "
                                         "NAME.labels.json sidecars; 'pickseg segment' needs none")
+    return train, cases, failures
+
+
+def evaluate_dataset(
+    dataset_dir: str | Path,
+    methods: list[MethodSpec],
+    out_dir: str | Path | None = None,
+    jobs: int = 1,
+    force: bool = False,
+    progress: bool = True,
+    plots: bool = True,
+    validation: Sequence[str | int] | None = None,
+    options: InputOptions | None = None,
+    within: str | Path | None = None,
+) -> EvaluationResult:
+    """Evaluate ``methods`` on ``dataset_dir``; writes metrics.json, report.md and plots.
+
+    Load (:func:`load_test_set`), run each method (:func:`run_method`), score its predictions
+    (:func:`~.scoring.score_run`), write (:func:`~.report.write_outputs`). ``out_dir`` defaults
+    to ``DATASET/eval``. ``within``: a folder no recording or sidecar may lead out of (the page
+    passes its DIR; a symlink out is reported, not read). Check
+    :attr:`EvaluationResult.failures`: the command line exits non-zero when any recording failed.
+    """
+    from .. import io
+    from .report import write_outputs
+    from .scoring import score_run
+
+    dataset_dir = Path(dataset_dir)
+    if not methods:
+        raise PicksegError(None, "no methods to evaluate")
+    out_dir = Path(out_dir) if out_dir is not None else dataset_dir / "eval"
+    io.ensure_dir(out_dir, "--out")  # before any work: a file in the way fails now, in one line
+    options = options or InputOptions()
+    train, cases, failures = load_test_set(dataset_dir, options, within)
+    train_digest = training_digest(train)
     valid = resolve_validation(cases, validation) if any(m.is_feedback for m in methods) else []
 
     runs, scores, summaries = {}, {}, {}
     for spec in methods:
         run, fails = run_method(spec, train, cases, out_dir, options, jobs, force, progress, valid,
                                  train_digest)
-        failures += fails
-        runs[spec.label], scores[spec.label] = run, {}
-        for case in cases:
-            pred = run.predictions.get(case.name)
-            if pred is None:
-                continue
-            try:
-                scores[spec.label][case.name] = score(case.truth, pred)
-            except ValueError as exc:
-                failures.append(Failure(spec.label, case.name, f"cannot score: {exc}"))
-        summaries[spec.label] = summarize(scores[spec.label].values())
-        summaries[spec.label]["usage"] = _total_usage(run)
+        runs[spec.label] = run
+        scores[spec.label], summaries[spec.label], unscored = score_run(run, cases)
+        failures += fails + unscored
     result = EvaluationResult(dataset_dir, out_dir, methods, cases, runs, scores, summaries,
                               failures, valid, options, notes=_vocabulary_notes(methods, runs, cases))
     write_outputs(result, plots=plots)
@@ -340,11 +303,3 @@ def _confine(ds, root: Path) -> tuple[list[Path], list[Path], list[Failure]]:
             else:
                 keep[part].append(path)
     return keep["train"], keep["test"], out
-
-
-def _total_usage(run: MethodRun) -> dict | None:
-    totals: dict[str, float] = {}
-    for info in run.info.values():
-        for k, v in (info.get("usage") or {}).items():
-            totals[k] = totals.get(k, 0) + v
-    return totals or None

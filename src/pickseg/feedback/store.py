@@ -20,8 +20,7 @@ import numpy as np
 from ..errors import PicksegError
 from ..io.jsonsafe import loads
 from ..io.sqlite import open_sqlite, pickseg_home
-from ..segmenters.base import Example
-from ..types import Motion, Segmentation
+from ..types import Example, Motion, Segmentation
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS corrections (

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
-from ..errors import PicksegError
+from ..errors import PicksegError, param
+from ..preprocess import DEFAULT_RATE_HZ, DEFAULT_SIGMA_S
 from ..types import Motion, Recording
 from .dataset import RECORDING_SUFFIXES
 from .mat import load_mat
 from .npz import load_npz
+from .options import InputOptions
 from .rosbag import is_bag, load_rosbag
 from .tables import load_pose_csv, read_table
 from .velocity import read_velocity_csv
@@ -73,23 +76,22 @@ def load_recording(path: str | Path, topic: str | None = None, frames=None) -> R
         raise PicksegError(path, "too large to load into memory") from None
 
 
-def load_motion(
-    path: str | Path,
-    input: str = "auto",
-    rate_hz: float = 20.0,
-    sigma_s: float = 0.1,
-    frame=None,
-    topic: str | None = None,
-    frames=None,
-) -> Motion:
-    """Load ``path`` and return its velocity series at ``rate_hz``.
+def load_motion(path: str | Path, options: InputOptions | None = None, **overrides) -> Motion:
+    """Load ``path`` and return its velocity series at ``options.rate_hz``.
 
-    ``input``: ``pose`` preprocesses a recording (paper §Pre-processing), ``velocity`` reads the
-    table as is, ``auto`` picks velocity for a CSV whose header names p_1…w_3. ``frame`` is a
-    ``--frame`` spec string (or a :class:`~pickseg.preprocess.Frame`) re-expressing the poses.
-    ``topic``/``frames`` pick the poses of a ROS bag (see :func:`load_recording`).
-    Repairs made while loading are carried over to ``Motion.repairs``.
+    ``options`` (default ``InputOptions()``) says how; keyword ``overrides`` replace
+    single fields (``load_motion(f, rate_hz=10.0)``). ``input``: ``pose`` preprocesses a
+    recording (paper §Pre-processing), ``velocity`` reads the table as is, ``auto`` picks
+    velocity for a CSV whose header names p_1…w_3. ``frame`` is a ``--frame`` spec string (or a
+    :class:`~pickseg.preprocess.Frame`) re-expressing the poses. ``topic``/``frames`` pick the
+    poses of a ROS bag (see :func:`load_recording`). Repairs made while loading are carried over
+    to ``Motion.repairs``.
     """
+    opts = options or InputOptions()
+    if overrides:
+        opts = replace(opts, **overrides)
+    input, rate_hz, sigma_s, frame = opts.input, opts.rate_hz, opts.sigma_s, opts.frame
+    topic, frames = opts.topic, opts.frames
     if input not in INPUT_KINDS:
         raise PicksegError(path, f"unknown input kind {input!r} (expected one of {', '.join(INPUT_KINDS)})")
     path = check_readable(path)
@@ -102,30 +104,31 @@ def load_motion(
         raise PicksegError(path, "a velocity table must be a .csv file with columns p_1,p_2,p_3,w_1,w_2,w_3")
     if input == "velocity":
         if frame not in (None, "", "fruit", "none"):
-            raise PicksegError(path, "--frame needs poses; a velocity table is already in {F}")
+            raise PicksegError(path, f"{param('frame')} needs poses; a velocity table is already in {{F}}")
         return read_velocity_csv(path, rate_hz, table)
     rec = load_pose_csv(path, table) if table is not None else load_recording(path, topic=topic, frames=frames)
     return recording_to_motion(rec, rate_hz=rate_hz, sigma_s=sigma_s, frame=frame)
 
 
-def recording_to_motion(rec: Recording, rate_hz: float = 20.0, sigma_s: float = 0.1, frame=None) -> Motion:
+def recording_to_motion(rec: Recording, rate_hz: float = DEFAULT_RATE_HZ, sigma_s: float = DEFAULT_SIGMA_S,
+                        frame=None) -> Motion:
     """A loaded recording's velocity series (what :func:`load_motion` does after reading)."""
     from ..preprocess import Frame, parse_frame, preprocess
 
     path = rec.path
     if rec.duration * rate_hz > MAX_PROCESSED_SAMPLES:
-        raise PicksegError(path, f"--rate {rate_hz:g} over {rec.duration:.3g} s would give more than "
+        raise PicksegError(path, f"{param('rate_hz', f'{rate_hz:g}')} over {rec.duration:.3g} s would give more than "
                                  f"{MAX_PROCESSED_SAMPLES:.0e} samples")
     try:
         fr = frame if isinstance(frame, Frame) or frame is None else parse_frame(frame, rec)
-    except PicksegError as exc:  # a bad --frame spec: still name the recording it was for
+    except PicksegError as exc:  # a bad frame spec: still name the recording it was for
         if exc.path is not None:
             raise
         raise PicksegError(path, exc.message) from None
     motion = preprocess(rec, rate_hz=rate_hz, sigma_s=sigma_s, frame=fr)
     if len(motion) < 2:
         raise PicksegError(path, f"at {rate_hz:g} Hz its {rec.duration:.3g} s give only {len(motion)} sample; "
-                                 "use a higher --rate")
+                                 f"use a higher {param('rate_hz')}")
     if frame is None:  # no --frame at all: say so when the poses are plainly not in {F}
         from ..preprocess.frame import frame_advice
 

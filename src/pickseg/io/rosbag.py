@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PicksegError
+from ..errors import PicksegError, param
 from ..types import Recording
 from .validate import build_recording
 
@@ -42,9 +42,9 @@ def parse_frames(spec: str | tuple[str, str] | None) -> tuple[str, str] | None:
     parts = list(spec) if isinstance(spec, (tuple, list)) else str(spec).split(",")
     parts = [_frame_id(p.strip()) for p in parts]
     if len(parts) != 2 or not all(parts):
-        raise PicksegError(None, f"--frames takes PARENT,CHILD (two frame ids, e.g. base_link,tool0), got {spec!r}")
+        raise PicksegError(None, f"{param('frames')} takes PARENT,CHILD (two frame ids, e.g. base_link,tool0), got {spec!r}")
     if parts[0] == parts[1]:
-        raise PicksegError(None, f"--frames names the same frame twice ({parts[0]})")
+        raise PicksegError(None, f"{param('frames')} names the same frame twice ({parts[0]})")
     return parts[0], parts[1]
 
 
@@ -104,11 +104,11 @@ def _pick_topic(path: Path, topics: dict, topic: str | None, pair) -> tuple[str,
             raise PicksegError(path, f"topic {name} holds {info.msgtype}, not poses (readable: "
                                      f"{', '.join(POSE_TYPES)})")
         if info.msgtype == POSE_STAMPED and pair is not None:
-            raise PicksegError(path, f"--frames selects transforms; topic {name} holds PoseStamped "
-                                     "(leave --frames out)")
+            raise PicksegError(path, f"{param('frames')} selects transforms; topic {name} holds PoseStamped "
+                                     f"(leave {param('frames')} out)")
         if info.msgtype == TF_MESSAGE and pair is None:
-            raise PicksegError(path, f"topic {name} holds tf2_msgs/TFMessage: give --frames PARENT,CHILD "
-                                     "(e.g. --frames base_link,tool0)")
+            raise PicksegError(path, f"topic {name} holds tf2_msgs/TFMessage: give {param('frames', 'PARENT,CHILD')} "
+                                     f"(e.g. {param('frames', 'base_link,tool0')})")
         return name, info
     if pair is not None:  # --frames: transforms on a tf topic (or on a TransformStamped topic)
         cands = [n for n, i in topics.items() if i.msgtype in (TF_MESSAGE, TRANSFORM_STAMPED)]
@@ -125,11 +125,11 @@ def _pick_topic(path: Path, topics: dict, topic: str | None, pair) -> tuple[str,
         tf = [n for n, i in topics.items() if i.msgtype == TF_MESSAGE]
         if tf and pair is None:
             raise PicksegError(path, f"no PoseStamped or TransformStamped topic; {', '.join(tf)} holds tf "
-                                     "transforms: give --frames PARENT,CHILD (e.g. --frames base_link,tool0)")
+                                     f"transforms: give {param('frames', 'PARENT,CHILD')} (e.g. {param('frames', 'base_link,tool0')})")
         raise PicksegError(path, f"no pose topic ({', '.join(_SHORT.values())}); {_describe_all(topics)}")
     listed = ", ".join(_describe(n, topics[n]) for n in sorted(cands)[:_MAX_LISTED])
     more = f" and {len(cands) - _MAX_LISTED} more" if len(cands) > _MAX_LISTED else ""
-    raise PicksegError(path, f"{len(cands)} pose topics, pick one with --topic: {listed}{more}")
+    raise PicksegError(path, f"{len(cands)} pose topics, pick one with {param('topic')}: {listed}{more}")
 
 
 def _describe(name: str, info) -> str:
@@ -204,7 +204,7 @@ def _read_poses(path: Path, reader, name: str, info, pair):
         raise PicksegError(path, f"topic {name} has no messages")
     if len(frames_seen) > 1:
         raise PicksegError(path, f"topic {name} mixes poses in several frames ({', '.join(sorted(frames_seen))}); "
-                                 "pick one transform with --frames PARENT,CHILD")
+                                 f"pick one transform with {param('frames', 'PARENT,CHILD')}")
     return buf.ns[: buf.n], buf.rec_ns[: buf.n], buf.x[: buf.n], []
 
 

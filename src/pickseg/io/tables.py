@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PicksegError
+from ..errors import PicksegError, param
 from ..types import CHANNELS, Recording
 from .rtde import is_rtde_header, rtde_recording
 from .validate import POSE_COLUMNS, build_recording
@@ -96,7 +96,7 @@ def load_pose_csv(path: Path, table: Table | None = None) -> Recording:
     if is_rtde_header(table.header):
         return rtde_recording(path, table)
     if table.kind() == "velocity" and not set(POSE_COLUMNS) <= set(table.header):
-        raise PicksegError(path, "is a velocity table (p_1…w_3), not poses; use --input velocity")
+        raise PicksegError(path, f"is a velocity table (p_1…w_3), not poses; use {param('input', 'velocity')}")
     data = table.columns(POSE_HEADER, "pose")
     return build_recording(path, data[:, 0], data[:, 1:])
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PicksegError
+from ..preprocess import DEFAULT_RATE_HZ
 from ..types import CHANNELS, Motion
 from .atomic import atomic_write_text
 from .tables import Table, read_table
@@ -18,7 +19,7 @@ UNIFORM_TOL = 1e-3  # relative spread of time steps still read as one rate (CSV 
 RATE_TOL = 0.01  # a given rate further than this from the t column's is reported, not used
 
 
-def read_velocity_csv(path: Path, rate_hz: float = 20.0, table: Table | None = None) -> Motion:
+def read_velocity_csv(path: Path, rate_hz: float = DEFAULT_RATE_HZ, table: Table | None = None) -> Motion:
     """Velocity table → Motion; the rate comes from a uniform ``t`` column, else ``rate_hz``."""
     table = table or read_table(path)
     vel = table.columns(CHANNELS, "velocity")

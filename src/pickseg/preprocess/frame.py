@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import PicksegError
+from ..errors import PicksegError, param
 from ..types import Recording
 from .quaternion import from_matrix, make_continuous, qconj, qmul, qnormalize, to_matrix
 
@@ -31,8 +31,9 @@ def frame_advice(rec: Recording) -> str | None:
         return None
     return (f"the first pose is {dist:.2f} m from the origin of the fruit frame {{F}} (at "
             f"{', '.join(f'{c:.2f}' for c in first)} m): the poses look logged in the robot's base frame; "
-            "pass {F}'s pose in that frame (--frame px,py,pz,qw,qx,qy,qz or --frame FILE.json), or --frame "
-            "initial if the tool starts aligned with the fruit, or --frame fruit if they really are in {F}")
+            f"pass {{F}}'s pose in that frame ({param('frame', 'px,py,pz,qw,qx,qy,qz')} or "
+            f"{param('frame', 'FILE.json')}), or {param('frame', 'initial')} if the tool starts aligned "
+            f"with the fruit, or {param('frame', 'fruit')} if they really are in {{F}}")
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ def parse_frame(spec: str | None, rec: Recording | None = None) -> Frame | None:
         return None
     if spec == "initial":
         if rec is None:
-            raise PicksegError(None, "--frame initial needs a recording")
+            raise PicksegError(None, f"{param('frame', 'initial')} needs a recording")
         return Frame(rec.p[0].copy(), rec.q[0].copy())
     if spec.endswith(".json"):
         origin, quat = _read_frame_file(spec)
@@ -68,9 +69,10 @@ def parse_frame(spec: str | None, rec: Recording | None = None) -> Frame | None:
         try:
             vals = [float(x) for x in spec.split(",")]
         except ValueError:
-            raise PicksegError(None, f"--frame {spec!r}: expected 'initial', 7 numbers or a .json file") from None
+            raise PicksegError(None, f"{param('frame', repr(spec))}: expected 'initial', 7 numbers or a "
+                                     ".json file") from None
         if len(vals) != 7:
-            raise PicksegError(None, f"--frame {spec!r}: expected px,py,pz,qw,qx,qy,qz (7 numbers)")
+            raise PicksegError(None, f"{param('frame', repr(spec))}: expected px,py,pz,qw,qx,qy,qz (7 numbers)")
         origin, quat = np.asarray(vals[:3]), np.asarray(vals[3:])
     n = float(np.linalg.norm(quat))
     if not np.isfinite(n) or n < 1e-9 or not np.all(np.isfinite(origin)):

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from ..types import LABELS, Segmentation
-from .base import Example
+from ..types import LABELS, Example, Segmentation
 
 DEFAULT_SEED = 20250801
 PER_PRIMITIVE = 5

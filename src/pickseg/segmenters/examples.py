@@ -22,10 +22,10 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import PicksegError
-from ..types import LABELS, NONE, Motion, Segment, Segmentation, check_label, vocabulary_of
-from .base import Example
+from ..types import LABELS, NONE, Example, Motion, Segment, Segmentation, check_label, vocabulary_of
 from .features import FeatureConfig, frame_features
 from .frames import FrameSegmenter
+from .params import SEED, Param
 from .rules import rules_posterior
 from .segment_model import NONE_MOVING, SegmentModel, Span
 
@@ -56,13 +56,25 @@ class ExamplesSegmenter(FrameSegmenter):
     shrinkage: ridge added to each class covariance (the features are O(1)).
     min_activity: frames moving less than this (relative to the recording's peak) are not
         learned from: a rest says nothing about which primitive it belongs to.
-    feedback_path: a feedback store whose corrections are added to the examples at ``fit``.
     seed: for the augmentation (the same seed gives the same model).
-    decoding: the decoding parameters of :class:`~pickseg.segmenters.frames.FrameSegmenter`
-        (``stroke_weight`` defaults to :data:`STROKE_WEIGHT` here).
+    The rest are the decoding parameters of :class:`~pickseg.segmenters.frames.FrameSegmenter`
+    (``stroke_weight`` defaults to :data:`STROKE_WEIGHT` here).
+
+    Corrections from a feedback store are examples like any other: the caller reads the store
+    (:meth:`pickseg.feedback.FeedbackStore.examples`) and passes them to :meth:`fit`.
     """
 
     name = "examples"
+    PARAMS = (
+        Param("learned_weight", float, "share of the learned posterior in the fused one (the rest is Table I)"),
+        Param("augment", int, "rotated and re-timed copies made of each example"),
+        Param("max_misalignment_deg", float, "largest frame rotation used in augmentation (degrees)"),
+        Param("speed_range", None, "factors by which example speeds are scaled in augmentation"),
+        Param("shrinkage", float, "ridge added to each class covariance"),
+        Param("min_activity", float, "frames moving less than this share of the peak are not learned from"),
+        SEED,
+        *FrameSegmenter.PARAMS,
+    )
 
     def __init__(
         self,
@@ -72,19 +84,26 @@ class ExamplesSegmenter(FrameSegmenter):
         speed_range: tuple[float, float] = (0.5, 2.0),
         shrinkage: float = 0.02,
         min_activity: float = 0.2,
-        feedback_path: str | Path | None = None,
         seed: int = 0,
-        **decoding,
+        min_duration_s: float = 0.3,
+        switch_penalty: float = 4.0,
+        rot_threshold: float = 0.13,
+        lever_m: float = 0.1,
+        gain: float = 3.0,
+        onset_threshold: float = 0.04,
+        split_gap_s: float = 0.2,
+        stroke_weight: float = STROKE_WEIGHT,
     ) -> None:
-        decoding.setdefault("stroke_weight", STROKE_WEIGHT)
-        super().__init__(**decoding)
+        super().__init__(min_duration_s=min_duration_s, switch_penalty=switch_penalty,
+                         rot_threshold=rot_threshold, lever_m=lever_m, gain=gain,
+                         onset_threshold=onset_threshold, split_gap_s=split_gap_s,
+                         stroke_weight=stroke_weight)
         self.learned_weight = learned_weight
         self.augment = augment
         self.max_misalignment_deg = max_misalignment_deg
         self.speed_range = speed_range
         self.shrinkage = shrinkage
         self.min_activity = min_activity
-        self.feedback_path = feedback_path
         self.seed = seed
 
     # ------------------------------------------------------------------ learning
@@ -110,10 +129,6 @@ class ExamplesSegmenter(FrameSegmenter):
 
     def fit(self, examples: Sequence[Example] = ()) -> "ExamplesSegmenter":
         examples = list(examples)
-        if self.feedback_path is not None:
-            from ..feedback.store import FeedbackStore
-
-            examples += FeedbackStore(self.feedback_path).examples()
         builtin = not examples
         if builtin:  # the built-in demonstrations: fitted once, then read from the cache
             from .builtin_cache import load_builtin, store_builtin
@@ -179,7 +194,7 @@ class ExamplesSegmenter(FrameSegmenter):
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "means_"):
-            raise PicksegError(None, "the examples method must be fitted (or given --model) before predicting")
+            raise PicksegError(None, "the examples method must be fitted (or loaded from a saved model) before predicting")
 
     def learned_posterior(self, motion: Motion) -> np.ndarray:
         self._check_fitted()
@@ -219,7 +234,6 @@ class ExamplesSegmenter(FrameSegmenter):
         from ..io import atomic_write_text
 
         params = self.get_params()
-        params["feedback_path"] = None if self.feedback_path is None else str(self.feedback_path)
         params["speed_range"] = list(self.speed_range)
         doc = {
             "format": MODEL_FORMAT,
@@ -249,7 +263,9 @@ class ExamplesSegmenter(FrameSegmenter):
             raise PicksegError(path, f"not a pickseg model (expected format {MODEL_FORMAT})")
         try:
             params = dict(doc["params"])
-            params["speed_range"] = tuple(params.get("speed_range", (0.5, 2.0)))
+            params.pop("feedback_path", None)  # older models: the store is the caller's now
+            if "speed_range" in params:
+                params["speed_range"] = tuple(params["speed_range"])
             seg = cls(**params)
             seg.means_ = np.asarray(doc["means"], float)
             seg.covs_ = np.asarray(doc["covs"], float)

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..types import LABELS, NONE, Motion, Segment, Segmentation
 from .base import Segmenter
+from .params import Param
 from .decode import decode_free
 from .features import FeatureConfig, Frames
 from .refine import absorb_tails, refine_onsets, segment_confidence, split_repeats
@@ -38,6 +39,18 @@ class FrameSegmenter(Segmenter):
     ``vocabulary_`` names the posterior's columns (class index -> label; index -1 is ``none``):
     Table I's five unless a subclass learned other primitives in ``fit``.
     """
+
+    PARAMS = (
+        Param("min_duration_s", float, "shortest primitive the decoder may produce (s)"),
+        Param("switch_penalty", float, "log-likelihood cost of a change of primitive"),
+        Param("rot_threshold", float, "share of rotation above which a frame counts as rotating"),
+        Param("lever_m", float, "lever (m) that turns rotation into an equivalent translation speed"),
+        Param("gain", float, "weight of the per-frame evidence against the switching cost"),
+        Param("onset_threshold", float, "fraction of a primitive's peak that marks its onset"),
+        Param("split_gap_s", float, "a rest at least this long (s) splits two identical primitives"),
+        Param("stroke_weight", float, "how much dearer a change of primitive is inside a stroke than "
+              "between two"),
+    )
 
     def __init__(
         self,

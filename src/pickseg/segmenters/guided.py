@@ -14,12 +14,13 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import PicksegError
-from ..types import LABELS, NONE, Motion, Segment, Segmentation
-from .base import Example, Segmenter
+from ..errors import PicksegError, param
+from ..types import LABELS, NONE, Example, Motion, Segment, Segmentation
+from .base import Segmenter, clone
 from .decode import decode_free, decode_sequence, runs
 from .examples import ExamplesSegmenter
 from .instructions import parse_instruction
+from .params import BASE_URL, SEED, Param
 from .refine import forced_split, refine_onsets, segment_confidence
 
 
@@ -35,12 +36,24 @@ class GuidedSegmenter(Segmenter):
     base_url: server address for an OpenAI-compatible ``llm``.
     contradiction_per_s: log-likelihood per second by which the free decoding must beat the
         instructed one before the instruction is reported as contradicted by the data.
-    examples_params: parameters of the underlying :class:`ExamplesSegmenter`.
-    base: an already fitted :class:`ExamplesSegmenter` (e.g. loaded with ``--model``) to take
-        the evidence from; ``fit`` then only resolves the sequence.
+    base: the :class:`ExamplesSegmenter` that gives the evidence. Already fitted (e.g. a saved
+        model), it is used as is and ``fit`` only resolves the sequence; otherwise a copy of it
+        is fitted on the examples. Default: ``ExamplesSegmenter(seed=seed)``.
+    seed: the default base's augmentation seed.
     """
 
     name = "guided"
+    PARAMS = (
+        Param("instruction", str, "the sentence that names the primitives, e.g. 'twist it then pull it'",
+              flag="--instruction", metavar="TEXT", page=True),
+        Param("sequence", None, "the primitives directly (overrides instruction)"),
+        Param("llm", str, "a language model that reads the sentence (the built-in parser is the fallback)"),
+        BASE_URL,
+        Param("contradiction_per_s", float, "log-likelihood per second by which the free decoding must "
+              "beat the instructed one to report a contradiction"),
+        Param("base", None, "the examples segmenter that gives the per-frame evidence"),
+        SEED,
+    )
 
     def __init__(
         self,
@@ -49,22 +62,24 @@ class GuidedSegmenter(Segmenter):
         llm: str | None = None,
         base_url: str | None = None,
         contradiction_per_s: float = 1.0,
-        examples_params: dict | None = None,
         base: ExamplesSegmenter | None = None,
+        seed: int = 0,
     ) -> None:
         self.instruction = instruction
         self.sequence = sequence
         self.llm = llm
         self.base_url = base_url
         self.contradiction_per_s = contradiction_per_s
-        self.examples_params = examples_params
         self.base = base
+        self.seed = seed
 
     def fit(self, examples: Sequence[Example] = ()) -> "GuidedSegmenter":
-        if self.base is not None:
+        if self.base is None:
+            self.base_ = ExamplesSegmenter(seed=self.seed).fit(examples)
+        elif hasattr(self.base, "means_"):  # fitted already (a saved model): use it as is
             self.base_ = self.base
         else:
-            self.base_ = ExamplesSegmenter(**(self.examples_params or {})).fit(examples)
+            self.base_ = clone(self.base).fit(examples)
         self.vocabulary_ = self.base_.vocabulary_
         self.sequence_ = self._resolve_sequence()
         return self
@@ -85,7 +100,7 @@ class GuidedSegmenter(Segmenter):
             return list(self.sequence)
         if not self.instruction:
             example = "twist it and then pull it" if vocabulary == LABELS else f"{vocabulary[0]} then {vocabulary[-1]}"
-            raise PicksegError(None, f"the guided method needs --instruction TEXT (e.g. '{example}')")
+            raise PicksegError(None, f"the guided method needs {param('instruction', 'TEXT')} (e.g. '{example}')")
         if self.llm:
             from .llm.instruction import sequence_from_llm
 

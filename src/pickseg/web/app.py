@@ -22,6 +22,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from ..errors import PicksegError
 from ..io.jsonsafe import JSONLimitError, check_limits
+from ..io.options import InputOptions
 from .evaluation import evaluate
 from .paths import PathRefused, Root
 from .workspace import Workspace
@@ -180,15 +181,14 @@ def _allowed_hosts(host: str) -> list[str]:
 
 
 def create_app(directory: str | Path, *, host: str = "127.0.0.1", feedback_path: Path | None = None,
-               input: str = "auto", rate_hz: float = 20.0, sigma_s: float = 0.1, frame: str | None = None,
-               max_body: int = MAX_BODY_BYTES, llm_base_urls: Sequence[str] = ()) -> FastAPI:
+               options: InputOptions | None = None, max_body: int = MAX_BODY_BYTES,
+               llm_base_urls: Sequence[str] = ()) -> FastAPI:
     """The review-and-correct app serving ``directory`` (raises PicksegError if it is no directory).
 
     ``llm_base_urls``: the only chat servers a page request may name (the server's key goes
     to them); any other base URL from the page is refused.
     """
-    ws = Workspace(Root(directory), feedback_path=feedback_path, input=input, rate_hz=rate_hz,
-                   sigma_s=sigma_s, frame=frame, llm_base_urls=llm_base_urls)
+    ws = Workspace(Root(directory), feedback_path=feedback_path, options=options, llm_base_urls=llm_base_urls)
     app = FastAPI(title="pickseg review", docs_url=None, redoc_url=None, openapi_url=None)
     app.state.workspace = ws
     app.add_middleware(BodyLimit, limit=max_body)

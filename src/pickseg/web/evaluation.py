@@ -27,7 +27,7 @@ def evaluate(ws, methods: list[tuple[str, dict]]) -> dict:
         raise PicksegError(None, f"choose 1 to {MAX_METHODS} methods to evaluate")
     specs, labels = [], set()
     for name, params in methods:
-        full = ws.method_params(name, params)
+        full = ws.method_params(name, params, corrections=False)
         label = name if name != "llm" else f"llm:{full.get('approach', 'C')}"
         if label in labels:
             raise PicksegError(None, f"{label} is listed twice")
@@ -37,8 +37,7 @@ def evaluate(ws, methods: list[tuple[str, dict]]) -> dict:
         out = Path(tmp)
         with ws.evaluation_lock:
             result = evaluate_dataset(ws.root.path, specs, out, progress=False, plots=False,
-                                      input=ws.input, rate_hz=ws.rate_hz, sigma_s=ws.sigma_s, frame=ws.frame,
-                                      within=ws.root.path)
+                                      options=ws.options, within=ws.root.path)
             boxplot = _boxplot(result, out / "boxplot.png")
         return {
             "methods": [s.label for s in specs],

@@ -19,24 +19,24 @@ import numpy as np
 
 from ..errors import PicksegError
 from ..io.dataset import RECORDING_SUFFIXES
+from ..io.options import InputOptions
 from ..types import LABELS, NONE, Motion, Segment, Segmentation, vocabulary_of
 from .paths import PathRefused, Root
 
 STATE_DIR = ".pickseg"
 MAX_TEXT_CHARS = 4000
 
-# What the page offers per method: parameter name -> (kind, choices or None, default).
-METHOD_PARAMS: dict[str, dict[str, tuple[str, tuple[str, ...] | None, str]]] = {
-    "rules": {},
-    "examples": {},
-    "guided": {"instruction": ("text", None, "")},
-    "llm": {
-        "approach": ("choice", ("A", "B", "C", "feedback"), "C"),
-        "llm": ("text", None, "local"),
-        "base_url": ("text", None, ""),
-        "encoding": ("choice", ("summary", "raw"), "summary"),
-    },
-}
+
+
+def page_params() -> dict[str, dict[str, tuple[str, tuple[str, ...] | None, str]]]:
+    """What the page offers per method, from the registry (each method's parameters marked
+    ``page``): parameter name -> (kind, choices or None, default)."""
+    from ..segmenters import REGISTRY
+
+    return {name: {p.name: ("choice" if p.choices else "text", tuple(p.choices) if p.choices else None,
+                            "" if p.default is None else str(p.default))
+                   for p in m.params if p.page}
+            for name, m in REGISTRY.items()}
 
 
 @dataclass
@@ -79,8 +79,8 @@ def _normal_url(url: str) -> str:
 
 
 def method_specs(base_urls: Sequence[str] = ()) -> dict:
-    """:data:`METHOD_PARAMS` with the llm base URL a choice among the server's own (or none)."""
-    specs = {m: dict(spec) for m, spec in METHOD_PARAMS.items()}
+    """:func:`page_params` with the llm base URL a choice among the server's own (or none)."""
+    specs = page_params()
     specs["llm"]["base_url"] = ("choice", ("", *(_normal_url(u) for u in base_urls)), "")
     return specs
 
@@ -91,9 +91,10 @@ def clean_params(method: str, params: dict | None, base_urls: Sequence[str] = ()
     A base URL must be one the server was started with (``--llm-base-url``): the server's
     key goes with every request, so an address from the page could collect it.
     """
-    if method not in METHOD_PARAMS:
-        raise PicksegError(None, f"unknown method {method!r} (choose from {', '.join(METHOD_PARAMS)})")
-    spec = METHOD_PARAMS[method]
+    offered = page_params()
+    if method not in offered:
+        raise PicksegError(None, f"unknown method {method!r} (choose from {', '.join(offered)})")
+    spec = offered[method]
     out = {}
     for name, value in (params or {}).items():
         if name not in spec:
@@ -128,16 +129,15 @@ def clean_params(method: str, params: dict | None, base_urls: Sequence[str] = ()
 class Workspace:
     """The served directory with its loaded motions, runs and feedback store (thread-safe)."""
 
-    def __init__(self, root: Root, *, feedback_path: Path | None = None, input: str = "auto",
-                 rate_hz: float = 20.0, sigma_s: float = 0.1, frame: str | None = None,
-                 llm_base_urls: Sequence[str] = ()) -> None:
+    def __init__(self, root: Root, *, feedback_path: Path | None = None,
+                 options: InputOptions | None = None, llm_base_urls: Sequence[str] = ()) -> None:
         self.root = root
         self.state_dir = root.path / STATE_DIR
         # the operator's --store is taken as given; the default one lives (confined) in DIR
         self._own_store = not feedback_path
         self.feedback_path = Path(feedback_path) if feedback_path else self.state_dir / "feedback.sqlite3"
         self.llm_base_urls = tuple(llm_base_urls)
-        self.input, self.rate_hz, self.sigma_s, self.frame = input, rate_hz, sigma_s, frame
+        self.options = options or InputOptions()
         self._loaded: dict[Path, _Loaded] = {}
         self._fitted: dict[str, object] = {}
         self._generation = 0  # bumps on every save, so learned methods refit with the new correction
@@ -272,7 +272,7 @@ class Workspace:
     def _read(self, path: Path) -> Motion:
         from ..io import load_motion
 
-        return load_motion(path, input=self.input, rate_hz=self.rate_hz, sigma_s=self.sigma_s, frame=self.frame)
+        return load_motion(path, self.options)
 
     def truth(self, rel: str, motion: Motion) -> Segmentation | None:
         from ..io import read_labels
@@ -345,11 +345,15 @@ class Workspace:
             loaded.runs[key] = run
         return run.to_dict()
 
-    def method_params(self, method: str, params: dict) -> dict:
-        """Checked parameters, with the llm method's log and feedback kept inside the root."""
+    def method_params(self, method: str, params: dict, corrections: bool = True) -> dict:
+        """Checked parameters, with the llm method's log kept inside the root and (unless
+        ``corrections`` is False: an evaluation makes its own) the page's corrections shown to
+        the feedback approach: the store is read here, not in ``fit``."""
         params = clean_params(method, params, self.llm_base_urls)
         if method == "llm":
-            params.update(log_path=self._state_file("llm-log.sqlite3"), feedback_path=self._store_path())
+            params["log_path"] = self._state_file("llm-log.sqlite3")
+            if corrections and params.get("approach") == "feedback":
+                params["corrections"] = self._store().list() if self._store_path(create=False).is_file() else []
         return params
 
     def _segmenter(self, method: str, params: dict):
@@ -359,7 +363,8 @@ class Workspace:
         from ..provenance import run_provenance
 
         params = self.method_params(method, params)
-        key = json.dumps([method, {k: str(v) for k, v in params.items()}, self._generation])
+        key = json.dumps([method, {k: str(v) for k, v in params.items() if k != "corrections"},
+                          self._generation])
         with self._lock:
             if key in self._fitted:
                 return self._fitted[key]
@@ -374,16 +379,17 @@ class Workspace:
                  "content_sha1": training_digest(examples)} if examples else
                 {"kind": "built-in demonstrations"})
             prov = run_provenance(method, {k: v for k, v in segmenter.get_params().items()
-                                           if k not in ("log_path", "feedback_path")},
-                                  input=self.input, rate_hz=self.rate_hz, sigma_s=self.sigma_s,
-                                  frame=self.frame, learned_from=learned)
+                                           if k not in ("log_path", "corrections")},
+                                  input=self.options.input, rate_hz=self.options.rate_hz,
+                                  sigma_s=self.options.sigma_s, frame=self.options.frame,
+                                  learned_from=learned)
             self._fitted[key] = (segmenter, prov)
             return segmenter, prov
 
     def _examples(self, method: str) -> list:
         """The dataset's labelled train/ recordings, plus the page's corrections for learners."""
         from ..io import load_dataset, read_labels
-        from ..segmenters import Example
+        from ..types import Example
 
         if method == "rules":
             return []

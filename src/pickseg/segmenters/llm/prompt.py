@@ -19,9 +19,8 @@ from collections import defaultdict
 from dataclasses import dataclass, replace
 from typing import Generator, Iterator, Sequence
 
-from ...errors import PicksegError
-from ...types import LABELS, NONE, Motion, vocabulary_of
-from ..base import Example
+from ...errors import PicksegError, param
+from ...types import LABELS, NONE, Example, Motion, vocabulary_of
 from .encoding import ENCODINGS, encode
 from .templates import Templates
 
@@ -109,7 +108,7 @@ class PromptBuilder:
         self.vocabulary_notes: list[str] = []
         if self.approach in _SHOWS_EXAMPLES and not any(self.examples.values()):
             raise PicksegError(None, f"approach {self.approach} shows example recordings: give "
-                               "labelled examples (e.g. --examples DIR with a train/ folder)")
+                               f"labelled examples (e.g. {param('examples', 'DIR')} with a train/ folder)")
 
     # -- building ---------------------------------------------------------------------------
     def base_plan(self) -> PromptPlan:
@@ -202,9 +201,10 @@ class PromptBuilder:
                 return Prompt(messages, tokens, plan, notes)
         if self.encoding == "summary":
             advice = ("use a model with a larger context window (or, if pickseg underestimates it, "
-                      "give it with --llm-context), or a smaller --llm-max-tokens")
+                      f"give it with {param('context_window')}), or a smaller {param('max_tokens')}")
         else:
-            advice = "use --encoding summary (far fewer tokens) or a model with a larger context window"
+            advice = (f"use {param('encoding', 'summary')} (far fewer tokens) or a model with a larger "
+                      "context window")
         raise PicksegError(motion.path, f"approach {self.approach} does not fit the context window "
                            f"of {backend.context_window} tokens (with {max_tokens} for the answer) "
                            f"even after {tried} reductions; {advice}")

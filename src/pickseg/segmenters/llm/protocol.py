@@ -13,8 +13,7 @@ from typing import Callable, Sequence
 
 from ...feedback import Correction
 from ...io.dataset import RECORDING_SUFFIXES
-from ...types import Motion, Segmentation
-from ..base import Example
+from ...types import Example, Motion, Segmentation
 
 VALIDATION = ("seq_01", "seq_05", "seq_10", "seq_14", "seq_16")
 

@@ -15,12 +15,14 @@ from pathlib import Path
 from typing import Sequence
 
 from ...errors import PicksegError
-from ...types import Motion, Segmentation
-from ..base import Example, Segmenter
+from ...types import Example, Motion, Segmentation
+from ..base import Segmenter
+from ..params import BASE_URL, Param, flag_bool, non_negative_int, positive_int, positive_seconds
 from .backends import Backend, Completion, make_backend
 from .log import CallLog, request_hash
 from .parse import ReplyError, parse_reply, segmentation_schema
-from .prompt import Prompt, PromptBuilder, check_approach, prompt_vocabulary
+from .encoding import ENCODINGS
+from .prompt import APPROACHES, Prompt, PromptBuilder, check_approach, prompt_vocabulary
 from .repair import repair
 from .templates import Templates
 
@@ -39,14 +41,55 @@ class LLMResult:
 
 
 class LLMSegmenter(Segmenter):
-    """Approach A, B, C or feedback of the paper on a language model (``--method llm``)."""
+    """Approach A, B, C or feedback of the paper on a language model (``--method llm``).
+
+    The feedback approach shows ``corrections`` (:class:`~pickseg.feedback.Correction`), which
+    the caller reads from a feedback store; the segmenter itself opens only its call log. The
+    backend and the prompt are built on first use and are not pickled: a copy sent to another
+    process builds its own.
+    """
 
     name = "llm"
+    PARAMS = (
+        Param("approach", check_approach, "the paper's teaching: A (Table I explanation), B (example "
+              "recordings), C (both), feedback (C plus stored corrections)", choices=APPROACHES,
+              flag="--approach", metavar="A|B|C|feedback", page=True, several=True),
+        Param("llm", str, "backend: 'local' (embedded SmolLM2-135M via llama-cpp-python, offline), "
+              "'local:PATH.gguf' (another GGUF file) or 'openai:MODEL' (any OpenAI-compatible server; "
+              "reads OPENAI_API_KEY and OPENAI_BASE_URL)", flag="--llm", metavar="SPEC", page=True),
+        BASE_URL,
+        Param("encoding", str, "how the series is written: raw (the paper's normalised 20 Hz table) or "
+              "summary (runs of dominant axes and magnitudes; far fewer tokens)", choices=ENCODINGS,
+              flag="--encoding", page=True),
+        Param("no_cache", flag_bool, "always ask the model, even when the call log holds an identical "
+              "request", flag="--no-cache"),
+        Param("log_path", str, "SQLite call log (default $PICKSEG_HOME/llm-log.sqlite3, "
+              "PICKSEG_HOME=~/.pickseg)", flag="--llm-log", metavar="PATH"),
+        Param("corrections", None, "corrections the feedback approach shows (from a feedback store)"),
+        Param("prompt_dir", str, "your own copies of the prompt templates (*.md); missing files fall "
+              "back to the packaged ones", flag="--prompt-dir", metavar="DIR"),
+        Param("temperature", float, "sampling temperature of the model", flag="--llm-temperature", metavar="T"),
+        Param("seed", int, "sampling seed", flag="--llm-seed", metavar="N"),
+        Param("max_tokens", positive_int, "longest answer, in tokens; a truncated JSON answer keeps its "
+              "complete segments", flag="--llm-max-tokens", metavar="N"),
+        Param("timeout", positive_seconds, "deadline of one request in seconds: connecting, waiting and "
+              "reading the whole reply (a server that trickles bytes is cut there too). Replies over 2 MB "
+              "are cut and refused", flag="--llm-timeout", metavar="S"),
+        Param("max_retries", non_negative_int, "retries on 429, 5xx and refused connections, with "
+              "exponential back-off honouring Retry-After; a timed-out request is retried once at most, "
+              "so with the defaults a hung server is given up after 2 × 60 s + 1 s",
+              flag="--llm-retries", metavar="N"),
+        Param("concurrency", positive_int, "requests in flight at once when segmenting many recordings",
+              flag="--llm-concurrency", metavar="N"),
+        Param("context_window", positive_int, "the model's context window, when pickseg does not know it "
+              "(8192 for unknown models and for local)", flag="--llm-context", metavar="TOKENS"),
+        Param("per_label", int, "example recordings shown per primitive (approaches B, C, feedback)"),
+    )
 
     def __init__(
         self, approach: str = "C", llm: str = "local", base_url: str | None = None,
         encoding: str = "summary", no_cache: bool = False, log_path: str | Path | None = None,
-        feedback_path: str | Path | None = None, corrections: Sequence | None = None,
+        corrections: Sequence | None = None,
         prompt_dir: str | Path | None = None, temperature: float = 0.0, seed: int = 0,
         max_tokens: int = 400, timeout: float = 60.0, max_retries: int = 4, concurrency: int = 4,
         context_window: int | None = None, per_label: int = 5,
@@ -57,7 +100,6 @@ class LLMSegmenter(Segmenter):
         self.encoding = encoding
         self.no_cache = no_cache
         self.log_path = log_path
-        self.feedback_path = feedback_path
         self.corrections = corrections
         self.prompt_dir = prompt_dir
         self.temperature = temperature
@@ -74,6 +116,17 @@ class LLMSegmenter(Segmenter):
         self.examples_: list[Example] = []
         self.usage_ = {"calls": 0, "cached": 0, "prompt_tokens": 0, "completion_tokens": 0,
                        "reasks": 0}
+
+    def __getstate__(self) -> dict:
+        """Parameters and what was learned; not the lock, the backend or the built prompt."""
+        state = dict(self.__dict__)
+        del state["_lock"]
+        state.update(_backend=None, _builder=None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
 
     # -- estimator API ----------------------------------------------------------------------
     def fit(self, examples: Sequence[Example] = ()) -> "LLMSegmenter":
@@ -147,14 +200,9 @@ class LLMSegmenter(Segmenter):
                                              max_retries=self.max_retries, seed=self.seed,
                                              context_window=self.context_window)
             if self._builder is None:
-                approach = check_approach(self.approach)
-                corrections = self.corrections
-                if approach == "feedback" and corrections is None:
-                    from ...feedback import FeedbackStore
-
-                    corrections = FeedbackStore(self.feedback_path).list()
-                self._builder = PromptBuilder(approach, self.encoding, Templates(self.prompt_dir),
-                                              self.examples_, corrections or (), self.per_label)
+                self._builder = PromptBuilder(check_approach(self.approach), self.encoding,
+                                              Templates(self.prompt_dir), self.examples_,
+                                              self.corrections or (), self.per_label)
                 self.vocabulary_ = self._builder.vocabulary
             return self._backend, self._builder
 

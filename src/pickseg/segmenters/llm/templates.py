@@ -11,7 +11,7 @@ import re
 from importlib import resources
 from pathlib import Path
 
-from ...errors import PicksegError
+from ...errors import PicksegError, param
 
 NAMES = ("role", "rules", "explanation", "encoding_raw", "encoding_summary", "examples", "example",
          "feedback", "correction", "output", "series", "retry")
@@ -24,7 +24,7 @@ class Templates:
     def __init__(self, prompt_dir: str | Path | None = None) -> None:
         self.prompt_dir = Path(prompt_dir) if prompt_dir else None
         if self.prompt_dir is not None and not self.prompt_dir.is_dir():
-            raise PicksegError(self.prompt_dir, "--prompt-dir is not a directory")
+            raise PicksegError(self.prompt_dir, f"{param('prompt_dir')} is not a directory")
         self._cache: dict[str, str] = {}
 
     def text(self, name: str) -> str:

@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from ....errors import PicksegError
+from ....errors import PicksegError, param
 from .base import Backend, Completion, estimate_tokens
 
 __all__ = ["Backend", "Completion", "estimate_tokens", "make_backend", "parse_spec"]
@@ -18,9 +18,9 @@ def parse_spec(spec: str) -> tuple[str, str]:
     kind, _, rest = (spec or "").strip().partition(":")
     kind = kind.lower()
     if kind not in ("openai", "local"):
-        raise PicksegError(None, f"unknown --llm {spec!r}: use openai:MODEL, local or local:PATH.gguf")
+        raise PicksegError(None, f"unknown {param('llm', repr(spec))}: use openai:MODEL, local or local:PATH.gguf")
     if kind == "openai" and not rest:
-        raise PicksegError(None, f"--llm {spec!r} names no model: use e.g. openai:gpt-4-turbo")
+        raise PicksegError(None, f"{param('llm', repr(spec))} names no model: use e.g. openai:gpt-4-turbo")
     return kind, rest
 
 
@@ -35,7 +35,7 @@ def make_backend(spec: str, base_url: str | None = None, *, timeout: float = 60.
         return OpenAIBackend(rest, base_url=base_url, timeout=timeout, max_retries=max_retries,
                              context_window=context_window, **kw)
     if base_url:
-        raise PicksegError(None, "--llm-base-url applies to openai:MODEL, not to the local backend")
+        raise PicksegError(None, f"{param('base_url')} applies to openai:MODEL, not to the local backend")
     from .local_backend import LocalBackend
 
     return LocalBackend(rest or None, n_ctx=context_window or 8192, seed=seed, **kw)

@@ -12,7 +12,7 @@ import os
 import threading
 import time
 
-from ....errors import PicksegError
+from ....errors import PicksegError, param
 from .base import Backend, Completion
 from .bounded import MAX_REPLY_BYTES, BoundedTransport, DeadlineExceeded, ReplyTooLarge, within
 
@@ -84,7 +84,7 @@ class OpenAIBackend(Backend):
         max_reply_bytes: int = MAX_REPLY_BYTES,
     ) -> None:
         if not model:
-            raise PicksegError(None, "--llm openai:MODEL needs a model name, e.g. openai:gpt-4-turbo")
+            raise PicksegError(None, f"{param('llm', 'openai:MODEL')} needs a model name, e.g. openai:gpt-4-turbo")
         self.model = model
         self.base_url = base_url or os.environ.get("OPENAI_BASE_URL") or None
         self.key_source = "argument" if api_key else ("OPENAI_API_KEY" if os.environ.get("OPENAI_API_KEY")
@@ -149,8 +149,8 @@ class OpenAIBackend(Backend):
                 timeouts += 1
                 if timeouts > MAX_TIMEOUT_RETRIES or attempt >= self.max_retries:
                     raise PicksegError(self.where, f"the request timed out: no complete reply within "
-                                       f"--llm-timeout {self.timeout:g} s, after {attempt + 1} attempt(s) "
-                                       "(raise --llm-timeout for a slow model)") from None
+                                       f"{param('timeout', f'{self.timeout:g}')} s, after {attempt + 1} "
+                                       f"attempt(s) (raise {param('timeout')} for a slow model)") from None
                 time.sleep(min(self.backoff_s * 2 ** attempt, self.max_backoff_s))
                 attempt += 1
                 continue
@@ -164,8 +164,9 @@ class OpenAIBackend(Backend):
                                    f"{self.model!r}: {_detail(exc)}") from None
             except openai.NotFoundError as exc:
                 raise PicksegError(self.where, f"HTTP 404: no model {self.model!r} here, or no "
-                                   "chat-completions endpoint under this base URL (check --llm "
-                                   "openai:MODEL and --llm-base-url, which usually ends in /v1): "
+                                   "chat-completions endpoint under this base URL (check "
+                                   f"{param('llm', 'openai:MODEL')} and {param('base_url')}, which "
+                                   "usually ends in /v1): "
                                    f"{_detail(exc)}") from None
             except (openai.APITimeoutError, openai.APIConnectionError,
                     openai.APIResponseValidationError, openai.APIStatusError, ValueError) as exc:
@@ -246,12 +247,12 @@ def _failure(exc, attempts: int, timeout: float = 0.0) -> str:
     tried = f"after {attempts} attempt(s)"
     if isinstance(exc, openai.APITimeoutError):
         limit = f" of {timeout:g} s each" if timeout else ""
-        return f"the request timed out {tried}{limit} (raise --llm-timeout for a slow model)"
+        return f"the request timed out {tried}{limit} (raise {param('timeout')} for a slow model)"
     if isinstance(exc, openai.APIConnectionError):
         cause = exc.__cause__ or exc.__context__
         why = " (connection refused)" if "refused" in str(cause).lower() else ""
         return (f"could not connect{why} {tried}: is a server running at this base URL? "
-                "(set --llm-base-url or OPENAI_BASE_URL)")
+                f"(set {param('base_url')} or OPENAI_BASE_URL)")
     if isinstance(exc, openai.APIStatusError):
         return f"the server answered HTTP {exc.status_code} {tried}: {_detail(exc)}"
     return f"the server sent a malformed reply {tried} ({' '.join(str(exc).split())[:120]})"
