@@ -23,7 +23,7 @@ import scipy.io
 
 from pickseg.cli import main
 from pickseg.errors import PicksegError
-from pickseg.io.jsonsafe import JSONLimitError, check_limits, loads
+from pickseg.jsonsafe import JSONLimitError, check_limits, loads
 from pickseg.preprocess.quaternion import from_axis_angle
 
 SRC = Path(__file__).resolve().parents[1] / "src"

@@ -50,7 +50,7 @@ def add_parser(sub, name, help_text):
 def read_segmentation(path: Path, n_samples: int, rate_hz: float):
     """A segmentation JSON (docs/formats.md, Output), checked against the motion it is drawn over."""
     from ..errors import PicksegError
-    from ..io.jsonsafe import load_file
+    from ..jsonsafe import load_file
     from ..types import Segmentation
 
     doc = load_file(path, "segmentation JSON")

@@ -339,7 +339,7 @@ def output_is_done(target: Path, recording: Path, prov: dict) -> bool:
     """An existing output counts only if it is a valid segmentation of this recording's bytes,
     made by the same method, parameters, preprocessing and training data."""
     from ..errors import PicksegError
-    from ..io.jsonsafe import load_file
+    from ..jsonsafe import load_file
     from ..provenance import for_recording, same_run
     from ..types import Segmentation
 
@@ -372,7 +372,7 @@ def _commit(target: Path, doc: dict, seen: tuple | None, recording: Path, prov: 
     returned line says so (nobody's fresh answer is overwritten).
     """
     from ..io import atomic_write_text
-    from ..io.jsonsafe import load_file
+    from ..jsonsafe import load_file
     from ..types import Segmentation
 
     with folder_lock(target.parent):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..io.jsonsafe import loads
+from ..jsonsafe import loads
 from ..types import Segmentation
 
 _SECRET_HINTS = ("key", "secret", "password", "token")

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PicksegError
-from ..io.jsonsafe import loads
+from ..jsonsafe import loads
 from ..io.sqlite import open_sqlite, pickseg_home
 from ..types import Example, Motion, Segmentation
 

@@ -15,7 +15,7 @@ from pathlib import Path
 from ..errors import PicksegError
 from ..types import Segmentation, check_label
 from .atomic import atomic_write_text
-from .jsonsafe import load_file
+from ..jsonsafe import load_file
 
 SUFFIX = ".labels.json"
 OVERLAP_TOLERANCE_S = 1e-6

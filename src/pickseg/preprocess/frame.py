@@ -108,7 +108,7 @@ def _read_frame_file(spec: str) -> tuple[np.ndarray, np.ndarray]:
         raise PicksegError(spec, "not a UTF-8 text file") from None
     except OSError as exc:
         raise PicksegError(spec, f"cannot read ({(exc.strerror or str(exc)).lower()})") from None
-    from ..io.jsonsafe import loads
+    from ..jsonsafe import loads
 
     try:
         data = loads(text)

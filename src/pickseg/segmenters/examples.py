@@ -251,7 +251,7 @@ class ExamplesSegmenter(FrameSegmenter):
 
     @classmethod
     def load(cls, path: str | Path) -> "ExamplesSegmenter":
-        from ..io.jsonsafe import load_file
+        from ..jsonsafe import load_file
 
         try:
             doc = load_file(path, "pickseg model")

@@ -21,7 +21,7 @@ from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from ..errors import PicksegError
-from ..io.jsonsafe import JSONLimitError, check_limits
+from ..jsonsafe import JSONLimitError, check_limits
 from ..io.options import InputOptions
 from .evaluation import evaluate
 from .paths import PathRefused, Root

@@ -12,7 +12,7 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
-from ...io.jsonsafe import JSONLimitError, check_limits
+from ...jsonsafe import JSONLimitError, check_limits
 from ...types import LABELS
 
 
