@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.jsonsafe import loads
+from ..jsonsafe import loads
 
 CACHE_FORMAT = "pickseg-builtin-model/1"
 

@@ -19,7 +19,7 @@ import scipy.io
 from .. import __version__
 from ..errors import PicksegError
 from ..io.atomic import atomic_write_bytes, atomic_write_text
-from ..io.jsonsafe import loads
+from ..jsonsafe import loads
 from ..io.labels import labels_path
 from ..types import LABELS, Recording
 from .sequence import Span, random_sequence, simulate
