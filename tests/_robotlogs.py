@@ -50,3 +50,26 @@ def write_all_forms(folder: Path, demo, stem: str = "demo") -> dict[str, Path]:
     out["rtde_comma"] = write_rtde(folder / f"{stem}_rtde.csv", demo.t, demo.p, demo.q, "comma")
     out["rtde_space"] = write_rtde(folder / f"{stem}_record.csv", demo.t, demo.p, demo.q, "space")
     return out
+
+
+def write_pose_topics(path: Path, t: np.ndarray, topics: dict[str, tuple[np.ndarray, np.ndarray]]) -> Path:
+    """A ROS 2 bag with several PoseStamped topics at the same stamps: ``{name: (p, q)}``."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.LATEST)
+    T = store.types
+    kind = "geometry_msgs/msg/PoseStamped"
+    with Writer(path, version=Writer.VERSION_LATEST) as w:
+        conns = {name: w.add_connection(name, kind, typestore=store) for name in topics}
+        for i, ti in enumerate(t):
+            ns = 10**18 + int(round(ti * 1e9))
+            stamp = T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
+            for name, (p, q) in topics.items():
+                pose = T["geometry_msgs/msg/Pose"](
+                    position=T["geometry_msgs/msg/Point"](x=float(p[i, 0]), y=float(p[i, 1]), z=float(p[i, 2])),
+                    orientation=T["geometry_msgs/msg/Quaternion"](x=float(q[i, 1]), y=float(q[i, 2]),
+                                                                  z=float(q[i, 3]), w=float(q[i, 0])))
+                msg = T[kind](header=T["std_msgs/msg/Header"](stamp=stamp, frame_id="base"), pose=pose)
+                w.write(conns[name], ns, store.serialize_cdr(msg, kind))
+    return path

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from _robotlogs import heldout_demo, quat_to_rotvec, write_all_forms, write_rtde
+from _robotlogs import heldout_demo, quat_to_rotvec, write_all_forms, write_pose_topics, write_rtde
 from pickseg.cli.common import cli_text
 from pickseg.errors import PicksegError
 from pickseg.io import find_recordings, load_motion, load_recording
@@ -104,26 +104,8 @@ def test_topic_is_found_by_itself_beside_unrelated_topics(tmp_path):
 
 
 def test_several_pose_topics_need_topic_and_the_error_lists_them(tmp_path):
-    from rosbags.rosbag2 import Writer
-    from rosbags.typesys import Stores, get_typestore
-
     t, p, q = _pose()
-    path = tmp_path / "two"
-    store = get_typestore(Stores.LATEST)
-    T = store.types
-    with Writer(path, version=Writer.VERSION_LATEST) as w:
-        conns = [w.add_connection(n, "geometry_msgs/msg/PoseStamped", typestore=store) for n in ("/left", "/right")]
-        for i, ti in enumerate(t):
-            ns = int(1e18) + int(ti * 1e9)
-            stamp = T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
-            for k, conn in enumerate(conns):
-                pose = T["geometry_msgs/msg/Pose"](
-                    position=T["geometry_msgs/msg/Point"](x=float(p[i, 0]) + k, y=float(p[i, 1]), z=float(p[i, 2])),
-                    orientation=T["geometry_msgs/msg/Quaternion"](x=float(q[i, 1]), y=float(q[i, 2]),
-                                                                  z=float(q[i, 3]), w=float(q[i, 0])))
-                msg = T["geometry_msgs/msg/PoseStamped"](
-                    header=T["std_msgs/msg/Header"](stamp=stamp, frame_id="base"), pose=pose)
-                w.write(conn, ns, store.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped"))
+    path = write_pose_topics(tmp_path / "two", t, {"/left": (p, q), "/right": (p + [1.0, 0.0, 0.0], q)})
     with pytest.raises(PicksegError) as err:
         load_recording(path)
     assert "2 pose topics" in err.value.message and "/left" in err.value.message and "/right" in err.value.message
@@ -383,3 +365,35 @@ def test_a_tf_chain_is_composed_with_tf_static(tmp_path):
         load_recording(tmp_path / "chain", frames="tool0,world")
     with pytest.raises(PicksegError, match="no transform from camera to tool0"):
         load_recording(tmp_path / "chain", frames="camera,tool0")
+
+
+def test_evaluate_and_the_page_take_the_topic(forms, tmp_path):
+    """The topic travels with the input options to every recording evaluate and the page read."""
+    import contextlib
+    import io
+
+    from pickseg.cli import main
+    from pickseg.io import InputOptions
+    from pickseg.web.paths import Root
+    from pickseg.web.workspace import Workspace
+
+    ref = load_recording(forms["mat"])
+    still = (np.tile(ref.p[:1], (len(ref), 1)), np.tile(ref.q[:1], (len(ref), 1)))
+    test = tmp_path / "ds" / "test"
+    test.mkdir(parents=True)
+    write_pose_topics(test / "run", ref.t, {"/camera_pose": still, "/tcp_pose": (ref.p, ref.q)})
+    (test / "run.labels.json").write_text(forms["mat"].with_name("demo.labels.json").read_text())
+
+    def evaluate(*extra):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+            code = main(["evaluate", str(tmp_path / "ds"), "--method", "rules", "--no-plots", "--force", *extra])
+        return code, out.getvalue()
+
+    code, _ = evaluate()
+    assert code == 2  # two pose topics: the recording fails, and says which
+    code, out = evaluate("--topic", "/tcp_pose")
+    assert code == 0 and "rules: 3 / 3" in out
+    ws = Workspace(Root(test), options=InputOptions(topic="/tcp_pose"))
+    (row,) = ws.recordings()
+    assert ws.recording(row["path"])["n_samples"] == len(load_motion(forms["mat"]))
