@@ -232,7 +232,7 @@ def create_app(directory: str | Path, *, host: str = "127.0.0.1", feedback_path:
     def info() -> dict:
         return {"root": ws.root.path.name, "methods": {
             m: {p: {"kind": k, "choices": c, "default": d} for p, (k, c, d) in spec.items()}
-            for m, spec in ws.method_specs().items()}}
+            for m, spec in ws.methods.specs().items()}}
 
     @app.get("/api/recordings")
     def recordings() -> dict:
@@ -244,15 +244,15 @@ def create_app(directory: str | Path, *, host: str = "127.0.0.1", feedback_path:
 
     @app.post("/api/segment")
     def segment(req: SegmentRequest) -> dict:
-        return ws.segment(req.path, req.method, req.params)
+        return ws.methods.segment(req.path, req.method, req.params)
 
     @app.post("/api/parse")
     def parse(req: ParseRequest) -> dict:
-        return ws.parse_text(req.path, req.text)
+        return ws.corrections.parse_text(req.path, req.text)
 
     @app.post("/api/save")
     def save(req: SaveRequest) -> dict:
-        return ws.save(req.path, [s.model_dump() for s in req.segments], req.base)
+        return ws.corrections.save(req.path, [s.model_dump() for s in req.segments], req.base)
 
     @app.post("/api/evaluate")
     def run_evaluation(req: EvaluateRequest) -> dict:

@@ -27,7 +27,7 @@ def evaluate(ws, methods: list[tuple[str, dict]]) -> dict:
         raise PicksegError(None, f"choose 1 to {MAX_METHODS} methods to evaluate")
     specs, labels = [], set()
     for name, params in methods:
-        full = ws.method_params(name, params, corrections=False)
+        full = ws.methods.params(name, params, corrections=False)
         label = name if name != "llm" else f"llm:{full.get('approach', 'C')}"
         if label in labels:
             raise PicksegError(None, f"{label} is listed twice")
