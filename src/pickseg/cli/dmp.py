@@ -160,22 +160,9 @@ def run(args: argparse.Namespace) -> int:
     changed = seq.reproduce(scales, goals) if (scales or goals) else None
     result = changed if changed is not None else seq.reproduction_
 
-    provenance = {"pickseg": __version__, "command": "dmp", "segmentation": source,
-                  "params": {"weights_per_s": seq.weights_per_s, "min_weights": seq.min_weights,
-                             "alpha_y": seq.alpha_y, "beta_y": seq.beta_y, "regularization": seq.regularization,
-                             "smooth_s": seq.smooth_s},
-                  "input": {"rate_hz": opts.rate_hz, "sigma_s": opts.sigma_s, "frame": opts.frame,
-                            "topic": opts.topic, "frames": opts.frames},
-                  "repairs": list(rec.repairs)}
-    doc = dmp_document(seq, rec_path.name, source, scales, goals, provenance, files)
-    if changed is not None:  # what the change did, segment by segment (learned → changed)
-        from ..dmp.trajectory import displacement
-
-        for prim, entry in zip(seq.primitives_, doc["primitives"]):
-            before = displacement(seq.reproduction_, prim.first, prim.last)
-            after = displacement(changed, prim.first, prim.last)
-            entry["changed"] = {"turn_deg": [round(before[0], 3), round(after[0], 3)],
-                                "travel_mm": [round(before[1], 3), round(after[1], 3)]}
+    provenance = {"pickseg": __version__, "command": "dmp", "segmentation": source, "params": seq.get_params(),
+                  "input": opts.to_dict(), "repairs": list(rec.repairs)}
+    doc = dmp_document(seq, rec_path.name, source, scales, goals, provenance, files, changed)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / files["reproduction"], trajectory_csv_text(result))
     atomic_write_text(out_dir / files["dmps"], json.dumps(doc, indent=1) + "\n")

@@ -45,6 +45,12 @@ class DMPSequence:
         self.smooth_s = smooth_s
         self.rate_hz = rate_hz
 
+    def get_params(self) -> dict:
+        """The constructor's parameters as given (scikit-learn's convention)."""
+        return {"weights_per_s": self.weights_per_s, "min_weights": self.min_weights, "alpha_y": self.alpha_y,
+                "beta_y": self.beta_y, "regularization": self.regularization, "smooth_s": self.smooth_s,
+                "rate_hz": self.rate_hz}
+
     @property
     def params(self) -> DMPParams:
         return DMPParams(self.weights_per_s, self.min_weights, self.alpha_y, self.beta_y, self.regularization)
