@@ -149,3 +149,35 @@ def test_library_errors_name_parameters_not_flags():
                          if isinstance(c, ast.Constant) and isinstance(c.value, str)]
                 found += [f"{mod}:{node.lineno}" for t in texts if flag.search(t)]
     assert found == []
+
+
+def test_library_messages_name_parameters_not_flags():
+    """Not only errors: a warning, a report note or a default such as ``option="--out"`` names
+    the parameter too (the CLI shows it as the flag). Docstrings and a ``Param``'s ``flag=`` are
+    the exceptions, and so is a whole command quoted for a person to type (``pickseg serve --x``)."""
+    found = []
+    for mod, path in _library_modules():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        skip = {id(n.body[0].value) for n in ast.walk(tree)
+                if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+                and n.body and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+        skip |= {id(c) for n in ast.walk(tree) if isinstance(n, ast.keyword) and n.arg == "flag"
+                 for c in ast.walk(n.value)}
+        found += [f"{mod}:{c.lineno}: {c.value[:60]!r}" for c in ast.walk(tree)
+                  if isinstance(c, ast.Constant) and isinstance(c.value, str) and id(c) not in skip
+                  and _names_a_flag(c.value)]
+    assert found == []
+
+
+def test_the_message_check_catches_a_flag():
+    """The check above can fail: a flag in a warning is found, a quoted command is not."""
+    assert _names_a_flag("; --method examples learns them")
+    assert not _names_a_flag("none: start it with pickseg serve --llm-base-url URL")
+    assert not _names_a_flag("a--b, x-->y")
+
+
+def _names_a_flag(text: str) -> bool:
+    """A ``--flag`` outside a quoted ``pickseg COMMAND …`` line."""
+    import re
+
+    return re.search(r"(?<![\w-])--[a-z]", re.sub(r"pickseg [a-z]+\b[^;:()]*", "", text)) is not None

@@ -178,7 +178,10 @@ def test_rules_stays_table_one_and_the_message_names_what_it_cannot_produce():
     assert rules.vocabulary_ == LABELS
     msg = vocabulary_message("rules", rules.vocabulary_, ["reach_out", NONE, "pull", "nod"], "the labels of DIR")
     assert msg == ("rules names only Table I's pull, slide, swing, tilt, twist: it cannot produce nod, reach_out "
-                   "(the labels of DIR); --method examples learns them")
+                   "(the labels of DIR); `method=examples` learns them")  # the library names the parameter
+    from pickseg.cli.common import cli_text
+
+    assert cli_text(msg).endswith("(the labels of DIR); --method examples learns them")  # the CLI, its flag
     assert vocabulary_message("rules", LABELS, ["pull", NONE], "x") is None
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 # flags of parameters that are not a method's (the methods' come from the registry)
 _OTHER_FLAGS = {"input": "--input", "rate_hz": "--rate", "sigma_s": "--sigma", "frame": "--frame",
                 "topic": "--topic", "frames": "--frames", "examples": "--examples",
-                "scale": "--scale", "goal": "--goal"}
+                "scale": "--scale", "goal": "--goal", "method": "--method", "out": "--out", "out_dir": "--out"}
 _PARAM = re.compile(r"`([A-Za-z_]\w*)(?:=([^`]*))?`")
 
 

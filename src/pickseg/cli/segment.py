@@ -213,7 +213,7 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out) if args.out else None
     if out_dir is not None:
         _check_unique_outputs(paths)
-        check_out_dir(out_dir, "--out")  # a file in the way fails now; the folder is made with the first answer
+        check_out_dir(out_dir, "out")  # a file in the way fails now; the folder is made with the first answer
         if out_dir.is_dir():
             _remove_stale_temporaries(out_dir)
     prov = run_provenance_of(args, build_segmenter(args, fit=False))
@@ -239,7 +239,7 @@ def run(args: argparse.Namespace) -> int:
             warn(f"{path}: {note}")
         if out_dir is not None:
             try:  # one output that cannot be written (a folder in its place) must not end the batch
-                ensure_dir(out_dir, "--out")
+                ensure_dir(out_dir, "out")
                 outcome = _commit(out_dir / f"{path.stem}.json", doc, seen[path], path, prov)
             except PicksegError as exc:
                 outcome = str(exc)
@@ -249,7 +249,7 @@ def run(args: argparse.Namespace) -> int:
                 skipped += 1
             else:
                 failures.append(outcome)
-                print(f"pickseg: error: {outcome}", file=sys.stderr)
+                print_error(outcome)
         elif args.format == "json":
             print(json.dumps(doc))
         else:

@@ -245,7 +245,7 @@ def evaluate_dataset(
     if not methods:
         raise PicksegError(None, "no methods to evaluate")
     out_dir = Path(out_dir) if out_dir is not None else dataset_dir / "eval"
-    io.ensure_dir(out_dir, "--out")  # before any work: a file in the way fails now, in one line
+    io.ensure_dir(out_dir, "out_dir")  # before any work: a file in the way fails now, in one line
     options = options or InputOptions()
     train, cases, failures = load_test_set(dataset_dir, options, within)
     train_digest = training_digest(train)

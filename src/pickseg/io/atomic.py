@@ -10,7 +10,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..errors import PicksegError
+from ..errors import PicksegError, param
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -40,7 +40,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     return path
 
 
-def ensure_dir(path: str | Path, option: str = "--out") -> Path:
+def ensure_dir(path: str | Path, option: str = "out") -> Path:
     """Create the output folder ``path`` (with parents) or refuse in one line why it cannot be.
 
     Checked before any work starts, so a file in the way, a read-only file system or a
@@ -48,20 +48,20 @@ def ensure_dir(path: str | Path, option: str = "--out") -> Path:
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise PicksegError(path, f"{option} must be a directory, and this is a file")
+        raise PicksegError(path, f"{param(option)} must be a directory, and this is a file")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         why = exc.strerror or str(exc)
         if isinstance(exc, (FileExistsError, NotADirectoryError)):
             why = "a file is in the way of this folder"
-        raise PicksegError(path, f"cannot create the {option} folder ({why})") from None
+        raise PicksegError(path, f"cannot create the {param(option)} folder ({why})") from None
     if not os.access(path, os.W_OK | os.X_OK):
-        raise PicksegError(path, f"cannot write into the {option} folder (permission denied or read-only)")
+        raise PicksegError(path, f"cannot write into the {param(option)} folder (permission denied or read-only)")
     return path
 
 
-def check_out_dir(path: str | Path, option: str = "--out") -> Path:
+def check_out_dir(path: str | Path, option: str = "out") -> Path:
     """Refuse, before any work and without creating anything, an output folder that cannot be.
 
     The nearest existing ancestor must be a writable folder (not a file, not read-only); the
@@ -70,16 +70,16 @@ def check_out_dir(path: str | Path, option: str = "--out") -> Path:
     path = Path(path)
     if path.exists():
         if not path.is_dir():
-            raise PicksegError(path, f"{option} must be a directory, and this is a file")
+            raise PicksegError(path, f"{param(option)} must be a directory, and this is a file")
         probe = path
     else:
         probe = path.parent
         while not probe.exists() and probe != probe.parent:
             probe = probe.parent
         if not probe.is_dir():
-            raise PicksegError(path, f"cannot create the {option} folder (a file is in the way of this folder)")
+            raise PicksegError(path, f"cannot create the {param(option)} folder (a file is in the way of this folder)")
     if not os.access(probe, os.W_OK | os.X_OK):
-        raise PicksegError(path, f"cannot write into the {option} folder (permission denied or read-only)")
+        raise PicksegError(path, f"cannot write into the {param(option)} folder (permission denied or read-only)")
     return path
 
 

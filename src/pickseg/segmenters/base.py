@@ -14,6 +14,7 @@ import copy
 import inspect
 from typing import Iterable, Sequence
 
+from ..errors import param
 from ..types import LABELS, NONE, Example, Motion, Segmentation
 from .params import Param
 
@@ -94,4 +95,4 @@ def vocabulary_message(method: str, vocabulary: Iterable[str], labels: Iterable[
     shown = ", ".join(missing[:8]) + (f" and {len(missing) - 8} more" if len(missing) > 8 else "")
     builtin = vocabulary == LABELS
     return (f"{method} names only {'Table I' + chr(39) + 's ' if builtin else ''}{', '.join(vocabulary)}: "
-            f"it cannot produce {shown} ({source})" + ("; --method examples learns them" if builtin else ""))
+            f"it cannot produce {shown} ({source})" + (f"; {param('method', 'examples')} learns them" if builtin else ""))

@@ -72,7 +72,7 @@ def clean_params(method: str, params: dict | None, base_urls: Sequence[str] = ()
     if base_url:
         allowed = [_normal_url(u) for u in base_urls]
         if _normal_url(base_url) not in allowed:
-            offer = ", ".join(allowed) if allowed else "none: start it with --llm-base-url URL"
+            offer = ", ".join(allowed) if allowed else "none: start it with pickseg serve --llm-base-url URL"
             raise PathRefused(base_url[:80], "base_url must be one this server was started with "
                               f"(it sends its key there); allowed: {offer}")
         out["base_url"] = _normal_url(base_url)
