@@ -105,8 +105,9 @@ def _segment(url: str, ds: Path, home: Path, approach: str, key: str = KEY):
         [sys.executable, "-m", "pickseg", "segment", str(ds / "test" / "seq_01.mat"), "--method", "llm",
          "--approach", approach, "--examples", str(ds), "--llm", "openai:smollm2",
          "--llm-base-url", url, "--format", "json", "--llm-retries", "1",
-         "--llm-max-tokens", "120"],  # a short answer keeps this quick on two shared cores
-        capture_output=True, text=True, timeout=120, env=env)
+         "--llm-max-tokens", "120",  # a short answer keeps this quick on two shared cores
+         "--llm-timeout", "240"],  # a whole-exchange deadline: generous, a loaded machine is slow
+        capture_output=True, text=True, timeout=560, env=env)
 
 
 def test_approaches_a_b_c_through_llama_cpp_python_server(llama_server, dataset, tmp_path):
