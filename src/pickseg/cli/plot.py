@@ -28,7 +28,8 @@ def add_parser(sub, name, help_text):
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Plot the six normalised velocity channels of a recording (linear and\n"
                                    "angular panels) with true and predicted segments as labelled bands.")
-    p.add_argument("recording", metavar="RECORDING", help="pose recording (.mat/.csv/.npz) or velocity table")
+    p.add_argument("recording", metavar="RECORDING",
+                   help="pose recording (.mat/.csv/.npz, ROS bag or bag folder, UR RTDE log) or velocity table")
     p.add_argument("-o", "--out", "--output", dest="output", metavar="OUT.png", default=None,
                    help="image to write (.png, .svg or .pdf; default NAME.png in the current folder)")
     p.add_argument("--labels", metavar="FILE", default=None,

@@ -34,7 +34,8 @@ def add_parser(sub, name, help_text):
         "unless --force, so an interrupted batch resumes)."),
         epilog=EPILOG + methods_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("recordings", nargs="+", metavar="RECORDING",
-                   help=".mat/.csv/.npz recordings or velocity tables (a folder means every recording in it)")
+                   help=".mat/.csv/.npz recordings, ROS bags (.bag, .db3, .mcap, a ROS 2 bag folder), UR RTDE logs "
+                        "or velocity tables (a folder means every recording in it)")
     from ..segmenters import DEFAULT_METHOD, METHODS
 
     p.add_argument("--method", default=None, choices=METHODS,
