@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import add_input_args, input_options, warn
+from .common import add_input_args, info, input_options, warn
 from .methods import add_method_args, params_from_args, several_from_args
 
 EPILOG = """\
@@ -81,7 +81,9 @@ def add_parser(sub, name, help_text):
                        formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Segment every recording in DATASET/test (or DATASET itself),\n"
                                    "score each against its NAME.labels.json, and write metrics.json,\n"
-                                   "report.md and plots. Learned methods are fitted on DATASET/train.")
+                                   "report.md and plots. Learned methods are fitted on DATASET/train;\n"
+                                   "with no train/, by leave-one-recording-out cross-validation\n"
+                                   "(each recording predicted by a fit on the others).")
     p.add_argument("dataset", metavar="DATASET", help="dataset folder: train/ and test/, or recordings")
     add_methods_option(p)
     p.add_argument("-o", "--out", metavar="DIR", default=None, help="output folder (default DATASET/eval)")
@@ -139,6 +141,8 @@ def run(args: argparse.Namespace) -> int:
         args.dataset, specs, out_dir=args.out, jobs=args.jobs, force=args.force,
         progress=not (args.no_progress or args.quiet), plots=not args.no_plots, validation=args.validation,
         options=input_options(args))
+    if result.protocol_line:
+        info(result.protocol_line)
     for note in result.notes:
         warn(note)
     print_result(result)

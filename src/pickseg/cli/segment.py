@@ -189,8 +189,8 @@ def _segment_one(path: Path) -> tuple[Path, dict | None, str | None, list[str]]:
             from ..explain import explain
 
             doc["evidence"] = [e.to_dict() for e in explain(motion, result)]
-        notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + list(motion.advice) \
-            + list(result.notes)
+        advice = list(motion.advice) if getattr(_WORKER["seg"], "reads_fruit_frame", True) else []
+        notes = (["repaired " + "; ".join(motion.repairs)] if motion.repairs else []) + advice + list(result.notes)
         if _WORKER.get("prov") is not None:
             from ..provenance import for_recording
 

@@ -33,6 +33,12 @@ class MethodSpec:
         return self.approach == "feedback"
 
     @property
+    def learns(self) -> bool:
+        """Fitted on labelled recordings (so a dataset without ``train/`` is cross-validated);
+        rules and approach A learn nothing, feedback runs its own protocol."""
+        return self.name in ("examples", "guided") or self.approach in ("B", "C")
+
+    @property
     def title(self) -> str:
         """Name in the paper's words: ``Approach A``, ``Feedback Approach``, else the label."""
         if self.is_feedback:

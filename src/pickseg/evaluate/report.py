@@ -120,6 +120,8 @@ def report_markdown(result: "EvaluationResult", plot_files: dict[str, Path]) -> 
     lines += [f"{len(result.cases)} test recordings, "
               f"{sum(_named(c) for c in result.cases)} true segments; methods: "
               + ", ".join(f"{m.title} (`{m.label}`)" for m in result.methods) + ".", ""]
+    if result.protocol_line:
+        lines += [result.protocol_line[0].upper() + result.protocol_line[1:] + ".", ""]
     lines += ["## Classification per segment (Table II)", "",
               "A segment counts as recognised when the predicted segment overlapping it most "
               "carries its label (a tie between labels does not count).", ""]
@@ -172,6 +174,7 @@ def metrics_dict(result: "EvaluationResult") -> dict:
         "input": result.options.to_dict(),
         "recordings": [c.name for c in result.cases],
         "validation": result.validation,
+        "protocol": result.protocol,
         "methods": [{"label": m.label, "name": m.name, "title": m.title,
                      "params": public_params(m.params)} for m in result.methods],
         "results": {

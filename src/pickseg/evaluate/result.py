@@ -47,6 +47,21 @@ class EvaluationResult:
     options: InputOptions
     files: dict[str, Path] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)  # e.g. labels of the data a method cannot produce
+    # "train": learned methods fit on train/ (or, with none, the built-in examples);
+    # "leave-one-out": no train/, so each recording is predicted by a fit on the others
+    protocol: str = "train"
+
+    @property
+    def protocol_line(self) -> str:
+        """One sentence saying how the learned methods were fitted (printed, and in report.md)."""
+        learned = [m.label for m in self.methods if m.learns and not m.is_feedback]
+        if self.protocol == "leave-one-out":
+            n = len(self.cases)
+            return (f"no train/ folder: {', '.join(learned)} evaluated by leave-one-recording-out "
+                    f"cross-validation (each of the {n} recordings predicted by a fit on the other {n - 1})")
+        if learned and not self.dataset.joinpath("train").is_dir():
+            return f"no train/ folder: {', '.join(learned)} fitted on pickseg's built-in examples"
+        return f"{', '.join(learned)} fitted on train/" if learned else ""
 
     @property
     def ok(self) -> bool:

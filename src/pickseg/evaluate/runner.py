@@ -1,7 +1,11 @@
 """Run methods over a dataset's test recordings, score them, and write the results.
 
 Per method: fit once on the ``train/`` examples, predict each test recording (cached, so a
-re-run resumes where it stopped), score each prediction against its sidecar. The LLM feedback
+re-run resumes where it stopped), score each prediction against its sidecar. A dataset with no
+``train/`` whose recordings are labelled is evaluated by leave-one-recording-out
+cross-validation instead for the methods that learn (each recording predicted by the method
+fitted on the others): fitting the built-in Table I examples would score a user's own
+vocabulary at zero. The LLM feedback
 approach instead runs :func:`pickseg.segmenters.llm.protocol.feedback_protocol`, which
 corrects the model on validation recordings and predicts the rest, so it is scored over fewer
 recordings (43 segments in the paper). A recording that fails is reported and skipped; the
@@ -19,10 +23,12 @@ from ..errors import PicksegError
 from ..io import load_examples
 from ..segmenters.base import Segmenter
 from ..types import Example
+
+LEAVE_ONE_OUT = "leave-one-out"
 from .cache import PredictionCache, public_params
 from .data import Case, InputOptions, load_case, training_digest
 from .methods import MethodSpec
-from .predict import checked, error_text, predict_cases, progress_bar, usage_of
+from .predict import checked, error_text, predict_cases, predict_one, progress_bar, usage_of
 from .result import EvaluationResult, Failure, MethodRun
 
 # The paper's starred sequences (Table II): the five the feedback approach learns from.
@@ -76,21 +82,26 @@ def _make(spec: MethodSpec) -> Callable[..., Segmenter]:
 def run_method(
     spec: MethodSpec, train: list[Example], cases: list[Case], out_dir: Path, options: InputOptions,
     jobs: int = 1, force: bool = False, progress: bool = True, validation: Sequence[str] = (),
-    train_digest: str = "",
+    train_digest: str = "", cross_validate: bool = False,
 ) -> tuple[MethodRun, list[Failure]]:
     """Predict every case with one method, reusing cached predictions unless ``force``.
 
     The cache key holds the method, its parameters, the preprocessing and ``train_digest``, so
-    new training data or settings recompute rather than reuse.
+    new training data or settings recompute rather than reuse. ``cross_validate``: each case is
+    predicted by the method fitted on the other cases (``train`` is not used; ``train_digest``
+    should then digest the cases).
     """
     from ..provenance import run_provenance
 
-    learned = None if spec.name == "rules" else {"kind": "train/ recordings", "content_sha1": train_digest}
+    cross_validate = cross_validate and spec.learns and not spec.is_feedback
+    kind = "the other test recordings (leave-one-out)" if cross_validate else "train/ recordings"
+    learned = None if spec.name == "rules" else {"kind": kind, "content_sha1": train_digest}
     prov = run_provenance(spec.name, spec.params, input=options.input, rate_hz=options.rate_hz,
                           sigma_s=options.sigma_s, frame=options.frame, learned_from=learned)
     cache = PredictionCache(out_dir / "predictions" / spec.label, {
         "method": spec.name, "params": public_params(spec.params), "input": options.to_dict(),
-        "train": train_digest, "validation": list(validation) if spec.is_feedback else None}, prov)
+        "train": train_digest, "validation": list(validation) if spec.is_feedback else None,
+        **({"protocol": LEAVE_ONE_OUT} if cross_validate else {})}, prov)
     run, failures = MethodRun(spec), []
     if spec.is_feedback:
         in_validation, _ = _validation_matcher()
@@ -111,6 +122,9 @@ def run_method(
 
     if spec.is_feedback:
         results = _run_feedback(spec, train, cases, validation)
+    elif cross_validate:
+        with progress_bar(len(todo), f"{spec.label} (leave-one-out)", progress) as bar:
+            results, run.vocabulary = _run_leave_one_out(spec, cases, todo, bar)
     else:
         with progress_bar(len(todo), spec.label, progress) as bar:
             try:
@@ -135,6 +149,28 @@ def run_method(
         run.predictions[case.name], run.info[case.name] = pred, info
         run.computed += 1
     return run, failures
+
+
+def _run_leave_one_out(spec: MethodSpec, cases: list[Case], todo: list[Case], bar
+                       ) -> tuple[dict[str, tuple], tuple[str, ...] | None]:
+    """Each case in ``todo`` predicted by the method fitted on every other case (one fit per
+    fold), and the labels the folds' fits can name together."""
+    build = _make(spec)
+    results: dict[str, tuple] = {}
+    vocabulary: dict[str, None] = {}
+    for case in todo:
+        train = [Example(c.motion, c.truth) for c in cases if c.name != case.name]
+        try:
+            seg = build().fit(train)
+            vocabulary.update(dict.fromkeys(seg.vocabulary_))
+            pred, info = predict_one(seg, case)
+            results[case.name] = (pred, {**info, "protocol": LEAVE_ONE_OUT})
+        except PicksegError as exc:
+            results[case.name] = (None, f"fold without it: {exc.message}")
+        except Exception as exc:  # noqa: BLE001 - one fold that fails must not stop the others
+            results[case.name] = (None, f"fold without it: {error_text(exc)}")
+        bar.update()
+    return results, (tuple(vocabulary) if vocabulary else None)
 
 
 def _run_feedback(spec: MethodSpec, train: list[Example], cases: list[Case],
@@ -248,18 +284,21 @@ def evaluate_dataset(
     io.ensure_dir(out_dir, "out_dir")  # before any work: a file in the way fails now, in one line
     options = options or InputOptions()
     train, cases, failures = load_test_set(dataset_dir, options, within)
-    train_digest = training_digest(train)
+    cross_validate = (not train and len(cases) >= 2 and not (dataset_dir / "train").is_dir()
+                      and any(m.learns and not m.is_feedback for m in methods))
+    train_digest = training_digest([Example(c.motion, c.truth) for c in cases] if cross_validate else train)
     valid = resolve_validation(cases, validation) if any(m.is_feedback for m in methods) else []
 
     runs, scores, summaries = {}, {}, {}
     for spec in methods:
         run, fails = run_method(spec, train, cases, out_dir, options, jobs, force, progress, valid,
-                                 train_digest)
+                                 train_digest, cross_validate)
         runs[spec.label] = run
         scores[spec.label], summaries[spec.label], unscored = score_run(run, cases)
         failures += fails + unscored
     result = EvaluationResult(dataset_dir, out_dir, methods, cases, runs, scores, summaries,
-                              failures, valid, options, notes=_vocabulary_notes(methods, runs, cases))
+                              failures, valid, options, notes=_vocabulary_notes(methods, runs, cases),
+                              protocol=LEAVE_ONE_OUT if cross_validate else "train")
     write_outputs(result, plots=plots)
     return result
 

@@ -30,6 +30,13 @@ class Segmenter:
     others in ``fit``."""
     PARAMS: tuple[Param, ...] = ()
 
+    @property
+    def reads_fruit_frame(self) -> bool:
+        """Whether answers rest on motion expressed in the fruit frame {F} (Table I's axes),
+        so that a recording plainly not in {F} deserves the frame advice. A model of the
+        user's own primitives, learned from recordings in their own frame, does not."""
+        return True
+
     def fit(self, examples: Sequence[Example] = ()) -> "Segmenter":
         return self
 

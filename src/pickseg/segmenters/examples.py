@@ -175,6 +175,12 @@ class ExamplesSegmenter(FrameSegmenter):
         recs = [(ex.motion, [Span(s.label, s.start, s.end) for s in ex.truth.segments]) for ex in examples]
         return SegmentModel(seed=self.seed, max_misalignment_deg=self.max_misalignment_deg).fit(recs)
 
+    @property
+    def reads_fruit_frame(self) -> bool:
+        """Table I's vocabulary reads {F}'s axes; the own-vocabulary segment model learned the
+        examples' frame as it is (and turns or mirrors it where that fits better)."""
+        return getattr(self, "segment_model_", None) is None
+
     # ------------------------------------------------------------------ answering
     def predict(self, motion: Motion) -> Segmentation:
         """Table I's vocabulary: the per-frame decoding of :class:`FrameSegmenter`; any other:

@@ -84,6 +84,11 @@ class GuidedSegmenter(Segmenter):
         self.sequence_ = self._resolve_sequence()
         return self
 
+    @property
+    def reads_fruit_frame(self) -> bool:
+        """As its fitted base does (an own-vocabulary base learned the examples' frame)."""
+        return getattr(getattr(self, "base_", None), "reads_fruit_frame", True)
+
     def _check_known(self, wanted: Sequence[str]) -> None:
         vocabulary = self.base_.vocabulary_
         bad = [s for s in wanted if s not in vocabulary]
