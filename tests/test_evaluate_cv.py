@@ -85,3 +85,20 @@ def test_frame_advice_is_not_given_for_the_own_vocabulary_model(pnp_small, tmp_p
     assert main(["segment", target, "--method", "examples", "--examples", str(examples)]) == 0
     out = capsys.readouterr()
     assert "approach_forward" in out.out and "base frame" not in out.err
+
+
+def test_explicit_examples_are_used_not_cross_validated(pnp_small, tmp_path, capsys):
+    from pickseg.cli import main
+
+    examples = tmp_path / "examples"
+    examples.mkdir()
+    for f in pnp_small.iterdir():
+        if f.name.startswith(RUNS[-1]):
+            shutil.move(str(f), examples / f.name)
+    assert main(["evaluate", str(pnp_small), "--method", "examples", "--examples", str(examples),
+                 "-o", str(tmp_path / "out"), "--no-plots", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "leave-one-recording-out" not in err and f"fitted on {examples}" in err
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["protocol"] == "train" and len(metrics["recordings"]) == len(RUNS) - 1
+    assert metrics["results"]["examples"]["summary"]["correct"] > 0  # the user's vocabulary, learned

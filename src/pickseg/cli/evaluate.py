@@ -32,6 +32,7 @@ examples:
   pickseg evaluate data/ --method rules,examples
   pickseg evaluate data/ --method llm --approach A,B,C,feedback --llm openai:gpt-4o-mini
   pickseg evaluate data/ --method rules --jobs 2 --out results/ --no-plots
+  pickseg evaluate my_runs/ --method examples   # no train/: leave-one-recording-out
 """
 
 
@@ -87,6 +88,9 @@ def add_parser(sub, name, help_text):
     p.add_argument("dataset", metavar="DATASET", help="dataset folder: train/ and test/, or recordings")
     add_methods_option(p)
     p.add_argument("-o", "--out", metavar="DIR", default=None, help="output folder (default DATASET/eval)")
+    p.add_argument("--examples", metavar="DIR", default=None,
+                   help="labelled recordings the learned methods fit on instead of DATASET/train "
+                        "(without either, a labelled DATASET is cross-validated leave-one-out)")
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="recordings segmented in parallel processes (default 1; the LLM uses "
                         "its own --llm-concurrency instead)")
@@ -140,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
     result = evaluate_dataset(
         args.dataset, specs, out_dir=args.out, jobs=args.jobs, force=args.force,
         progress=not (args.no_progress or args.quiet), plots=not args.no_plots, validation=args.validation,
-        options=input_options(args))
+        options=input_options(args), examples=args.examples)
     if result.protocol_line:
         info(result.protocol_line)
     for note in result.notes:

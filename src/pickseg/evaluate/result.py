@@ -50,6 +50,7 @@ class EvaluationResult:
     # "train": learned methods fit on train/ (or, with none, the built-in examples);
     # "leave-one-out": no train/, so each recording is predicted by a fit on the others
     protocol: str = "train"
+    examples: Path | None = None  # what the learned methods fit on instead of train/ (--examples)
 
     @property
     def protocol_line(self) -> str:
@@ -59,6 +60,8 @@ class EvaluationResult:
             n = len(self.cases)
             return (f"no train/ folder: {', '.join(learned)} evaluated by leave-one-recording-out "
                     f"cross-validation (each of the {n} recordings predicted by a fit on the other {n - 1})")
+        if learned and self.examples is not None:
+            return f"{', '.join(learned)} fitted on {self.examples}"
         if learned and not self.dataset.joinpath("train").is_dir():
             return f"no train/ folder: {', '.join(learned)} fitted on pickseg's built-in examples"
         return f"{', '.join(learned)} fitted on train/" if learned else ""

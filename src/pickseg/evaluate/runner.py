@@ -264,13 +264,15 @@ def evaluate_dataset(
     validation: Sequence[str | int] | None = None,
     options: InputOptions | None = None,
     within: str | Path | None = None,
+    examples: str | Path | None = None,
 ) -> EvaluationResult:
     """Evaluate ``methods`` on ``dataset_dir``; writes metrics.json, report.md and plots.
 
     Load (:func:`load_test_set`), run each method (:func:`run_method`), score its predictions
     (:func:`~.scoring.score_run`), write (:func:`~.report.write_outputs`). ``out_dir`` defaults
     to ``DATASET/eval``. ``within``: a folder no recording or sidecar may lead out of (the page
-    passes its DIR; a symlink out is reported, not read). Check
+    passes its DIR; a symlink out is reported, not read). ``examples``: labelled recordings the
+    learned methods fit on instead of ``train/`` (no cross-validation then). Check
     :attr:`EvaluationResult.failures`: the command line exits non-zero when any recording failed.
     """
     from .. import io
@@ -284,7 +286,9 @@ def evaluate_dataset(
     io.ensure_dir(out_dir, "out_dir")  # before any work: a file in the way fails now, in one line
     options = options or InputOptions()
     train, cases, failures = load_test_set(dataset_dir, options, within)
-    cross_validate = (not train and len(cases) >= 2 and not (dataset_dir / "train").is_dir()
+    if examples is not None:
+        train = load_examples(examples, options)
+    cross_validate = (not train and examples is None and len(cases) >= 2 and not (dataset_dir / "train").is_dir()
                       and any(m.learns and not m.is_feedback for m in methods))
     train_digest = training_digest([Example(c.motion, c.truth) for c in cases] if cross_validate else train)
     valid = resolve_validation(cases, validation) if any(m.is_feedback for m in methods) else []
@@ -298,7 +302,8 @@ def evaluate_dataset(
         failures += fails + unscored
     result = EvaluationResult(dataset_dir, out_dir, methods, cases, runs, scores, summaries,
                               failures, valid, options, notes=_vocabulary_notes(methods, runs, cases),
-                              protocol=LEAVE_ONE_OUT if cross_validate else "train")
+                              protocol=LEAVE_ONE_OUT if cross_validate else "train",
+                              examples=Path(examples) if examples is not None else None)
     write_outputs(result, plots=plots)
     return result
 
