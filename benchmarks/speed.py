@@ -131,7 +131,8 @@ if path == "-":
     print(json.dumps({"import_s": t_import, "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
                       "hwm_kb": hwm_kb()}))
     raise SystemExit
-seg = get_segmenter("examples").fit()
+from pickseg.segmenters.builtin_cache import builtin_segmenter
+seg = builtin_segmenter(get_segmenter("examples"))  # as the command line: the cached built-in fit
 t1 = time.perf_counter(); rec = load_recording(path)
 t2 = time.perf_counter(); motion = preprocess(rec)
 t3 = time.perf_counter(); out = seg.predict(motion)

@@ -98,7 +98,9 @@ def _segmentation(args, rec_path: Path, motion):
     except (ValueError, TypeError) as exc:
         raise PicksegError(None, str(exc)) from None
     examples = io.load_examples(args.examples, input_options(args)) if args.examples else []
-    seg = segmenter.fit(examples).predict(motion)
+    from ..segmenters.builtin_cache import fit_segmenter
+
+    seg = fit_segmenter(segmenter, examples).predict(motion)
     return seg, {"source": "method", "method": method}
 
 

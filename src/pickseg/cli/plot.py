@@ -97,7 +97,9 @@ def run(args: argparse.Namespace) -> int:
         preds[seg.method or Path(p).stem] = seg
     if segmenter is not None:
         examples = io.load_examples(args.examples, opts) if args.examples else []
-        preds[args.method] = segmenter.fit(examples).predict(motion)
+        from ..segmenters.builtin_cache import fit_segmenter
+
+        preds[args.method] = fit_segmenter(segmenter, examples).predict(motion)
     plot_motion(motion, truth, preds, out, title=args.title if args.title is not None else rec.name)
     shown = ["truth"] * (truth is not None) + list(preds)
     print(f"wrote {out}" + (f" ({', '.join(shown)})" if shown else ""))

@@ -95,8 +95,10 @@ def build_segmenter(args: argparse.Namespace, fit: bool = True):
         raise PicksegError(None, str(exc)) from None
     if not fit:
         return seg
+    from ..segmenters.builtin_cache import fit_segmenter
+
     examples = training_examples(args, learns=method in ("examples", "guided"))
-    seg.fit(examples)
+    fit_segmenter(seg, examples)  # none: the built-in model, from the cache
     from ..segmenters.base import vocabulary_message
 
     message = vocabulary_message(method, seg.vocabulary_, (lab for ex in examples for lab in ex.truth.labels),

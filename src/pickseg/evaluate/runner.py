@@ -22,6 +22,7 @@ from typing import Callable, Sequence
 from ..errors import PicksegError
 from ..io import load_examples
 from ..segmenters.base import Segmenter
+from ..segmenters.builtin_cache import fit_segmenter
 from ..types import Example
 
 LEAVE_ONE_OUT = "leave-one-out"
@@ -128,7 +129,7 @@ def run_method(
     else:
         with progress_bar(len(todo), spec.label, progress) as bar:
             try:
-                seg = _make(spec)().fit(train)
+                seg = fit_segmenter(_make(spec)(), train)
             except PicksegError:
                 raise
             except Exception as exc:  # noqa: BLE001 - a method that cannot fit fails its cases

@@ -1,8 +1,10 @@
 """The default method's built-in model, fitted once per installation and then read from disk.
 
-Without ``--examples`` the examples method learns from pickseg's own synthetic demonstrations;
+Without examples the examples method learns from pickseg's own synthetic demonstrations;
 generating, preprocessing and learning from them costs about a second, which every one-file
-command used to pay. The fitted state is written to ``$PICKSEG_HOME/cache/`` (default
+command used to pay. ``fit`` itself stays pure (no file read or written); the callers that fit
+(the command line, the page, ``evaluate``) go through :func:`fit_segmenter`, which reads or
+writes the cache here when no examples are given. The fitted state is written to ``$PICKSEG_HOME/cache/`` (default
 ``~/.pickseg/cache``; ``PICKSEG_NO_CACHE=1`` turns the cache off) under a key that hashes
 everything the answer depends on: pickseg's version and the content of every module of the
 package, NumPy's version, and the method's parameters. Any change to the code or parameters
@@ -97,6 +99,32 @@ def store_builtin(segmenter) -> Path | None:
     except Exception:  # noqa: BLE001 - a cache that cannot be written is only slower
         return None
     return path
+
+
+def builtin_segmenter(segmenter):
+    """``segmenter`` (an unfitted examples model) fitted on the built-in demonstrations: the
+    cached fit when there is one, else fitted now and stored for the next process."""
+    if load_builtin(segmenter):
+        return segmenter
+    segmenter.fit()
+    store_builtin(segmenter)
+    return segmenter
+
+
+def fit_segmenter(segmenter, examples=()):
+    """``segmenter.fit(examples)``, with the built-in examples model (the default method's, and
+    the guided method's base) taken from the cache when there are no examples."""
+    from .examples import ExamplesSegmenter
+    from .guided import GuidedSegmenter
+
+    examples = list(examples)
+    if examples:
+        return segmenter.fit(examples)
+    if type(segmenter) is ExamplesSegmenter:
+        return builtin_segmenter(segmenter)
+    if isinstance(segmenter, GuidedSegmenter) and segmenter.base is None:
+        return segmenter.fit_from(builtin_segmenter(ExamplesSegmenter(seed=segmenter.seed)))
+    return segmenter.fit(examples)
 
 
 def _param_json(value):

@@ -129,13 +129,9 @@ class ExamplesSegmenter(FrameSegmenter):
 
     def fit(self, examples: Sequence[Example] = ()) -> "ExamplesSegmenter":
         examples = list(examples)
-        builtin = not examples
-        if builtin:  # the built-in demonstrations: fitted once, then read from the cache
-            from .builtin_cache import load_builtin, store_builtin
-            from .default_examples import default_examples
+        if not examples:  # the built-in demonstrations (made in memory; the caller may cache the
+            from .default_examples import default_examples  # fit: builtin_cache.builtin_segmenter)
 
-            if load_builtin(self):
-                return self
             examples = default_examples()
         vocabulary = vocabulary_of(lab for ex in examples for lab in ex.truth.labels)
         if not vocabulary:
@@ -164,8 +160,6 @@ class ExamplesSegmenter(FrameSegmenter):
         self.segment_model_ = None
         if self.vocabulary_ != LABELS:
             self.segment_model_ = self._fit_segment_model(examples)
-        if builtin:
-            store_builtin(self)
         return self
 
     def _fit_segment_model(self, examples: list[Example]) -> SegmentModel:

@@ -75,11 +75,14 @@ class GuidedSegmenter(Segmenter):
 
     def fit(self, examples: Sequence[Example] = ()) -> "GuidedSegmenter":
         if self.base is None:
-            self.base_ = ExamplesSegmenter(seed=self.seed).fit(examples)
-        elif hasattr(self.base, "means_"):  # fitted already (a saved model): use it as is
-            self.base_ = self.base
-        else:
-            self.base_ = clone(self.base).fit(examples)
+            return self.fit_from(ExamplesSegmenter(seed=self.seed).fit(examples))
+        if hasattr(self.base, "means_"):  # fitted already (a saved model): use it as is
+            return self.fit_from(self.base)
+        return self.fit_from(clone(self.base).fit(examples))
+
+    def fit_from(self, base: ExamplesSegmenter) -> "GuidedSegmenter":
+        """Fit on an examples model fitted already (e.g. the cached built-in one), used as is."""
+        self.base_ = base
         self.vocabulary_ = self.base_.vocabulary_
         self.sequence_ = self._resolve_sequence()
         return self

@@ -144,6 +144,7 @@ class Methods:
         from ..evaluate.data import training_digest
         from ..provenance import run_provenance
         from ..segmenters import get_segmenter
+        from ..segmenters.builtin_cache import fit_segmenter
 
         params = self.params(method, params)
         key = json.dumps([method, {k: str(v) for k, v in params.items() if k != "corrections"},
@@ -157,7 +158,7 @@ class Methods:
             except (TypeError, ValueError) as exc:
                 raise PicksegError(None, f"cannot build method {method}: {exc}") from None
             examples = self.examples(method)
-            segmenter.fit(examples)
+            fit_segmenter(segmenter, examples)  # none: the built-in model, from the cache
             learned = None if method == "rules" else (
                 {"kind": "train/ recordings and the page's corrections", "n_examples": len(examples),
                  "content_sha1": training_digest(examples)} if examples else
