@@ -162,7 +162,7 @@ def _run_leave_one_out(spec: MethodSpec, cases: list[Case], todo: list[Case], ba
     for case in todo:
         train = [Example(c.motion, c.truth) for c in cases if c.name != case.name]
         try:
-            seg = build().fit(train)
+            seg = fit_segmenter(build(), train)
             vocabulary.update(dict.fromkeys(seg.vocabulary_))
             pred, info = predict_one(seg, case)
             results[case.name] = (pred, {**info, "protocol": LEAVE_ONE_OUT})
