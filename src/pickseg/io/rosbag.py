@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import PicksegError, param
 from ..types import Recording
+from .tf_tree import frame_id as _frame_id
 from .validate import build_recording
 
 BAG_SUFFIXES = (".bag", ".db3", ".mcap")
@@ -221,10 +222,6 @@ def _to_recording(path: Path, topic: str, ns: np.ndarray, rec_ns: np.ndarray, x:
     t = (ns - ns[0]).astype(np.float64) * 1e-9  # integer nanoseconds: no precision lost to the epoch
     rec = build_recording(path, t, x, repairs)
     return rec
-
-
-def _frame_id(name: str) -> str:
-    return str(name).strip().lstrip("/")
 
 
 def _reason(exc: BaseException) -> str:
